@@ -1,0 +1,1 @@
+//! The linear error-state model.

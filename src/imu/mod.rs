@@ -1,0 +1,8 @@
+//! IMU data: samples as delivered (rates or increments), their conversion to the increments the
+//! mechanization integrates, input checks, and the instrument error models.
+
+pub mod error_model;
+pub mod sample;
+
+pub use error_model::{ImuErrorSpec, ImuErrors, SensorErrorSpec, SensorErrors};
+pub use sample::{ImuIncrement, ImuLimits, ImuSample, IncrementBuilder, SampleError, SampleKind};
