@@ -3,6 +3,7 @@
 
 pub mod error_model;
 pub mod sample;
+pub mod stationary;
 
 pub use error_model::{ImuErrorSpec, ImuErrors, SensorErrorSpec, SensorErrors};
 pub use sample::{ImuIncrement, ImuLimits, ImuSample, IncrementBuilder, SampleError, SampleKind};
