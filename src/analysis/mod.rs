@@ -1,1 +1,5 @@
-//! TODO
+//! Analysis tools behind `navd-analyze`: covariance (linear-model simulation) analysis and
+//! plotting helpers.
+
+pub mod covariance;
+pub mod plot;

@@ -37,3 +37,17 @@ pub fn state_name(i: usize) -> String {
     let axes = if slot < 3 { NAV_AXES } else { BODY_AXES };
     format!("{}_{}", SLOT_NAMES[slot], axes[i % 3])
 }
+
+/// Display unit of state element `i` at the edges (CSV columns, plots): the suffix and the
+/// factor from SI. Angles in degrees, gyro biases in deg/h, accelerometer biases in mg, scale
+/// factors in ppm.
+pub fn display_unit(i: usize) -> (&'static str, f64) {
+    match i / 3 {
+        0 => ("m", 1.0),
+        1 => ("mps", 1.0),
+        2 => ("deg", crate::units::rad_to_deg(1.0)),
+        3 => ("mg", crate::units::m_per_s2_to_mg(1.0)),
+        4 => ("deg_per_h", crate::units::rad_per_s_to_deg_per_h(1.0)),
+        _ => ("ppm", crate::units::ratio_to_ppm(1.0)),
+    }
+}

@@ -37,6 +37,16 @@ pub fn f_structure(n: usize) -> BlockMask {
     m
 }
 
+fn transpose_mask(m: &BlockMask, nb: usize) -> BlockMask {
+    let mut t = [[false; MAX_BLOCKS]; MAX_BLOCKS];
+    for i in 0..nb {
+        for j in 0..nb {
+            t[j][i] = m[i][j];
+        }
+    }
+    t
+}
+
 fn mask_product(a: &BlockMask, b: &BlockMask, nb: usize) -> BlockMask {
     let mut m = [[false; MAX_BLOCKS]; MAX_BLOCKS];
     for i in 0..nb {
@@ -47,33 +57,61 @@ fn mask_product(a: &BlockMask, b: &BlockMask, nb: usize) -> BlockMask {
     m
 }
 
-/// `out = A B` where only the blocks of `A` set in `mask` are non-zero.
+/// The structurally non-zero elements of a block-sparse matrix, row by row: for row `i`, the
+/// columns `cols[start[i]..start[i + 1]]`. A fixed list avoids data-dependent branches.
+#[derive(Debug, Clone)]
+struct RowPattern {
+    start: Vec<usize>,
+    cols: Vec<usize>,
+}
+
+impl RowPattern {
+    fn new(mask: &BlockMask, n: usize) -> Self {
+        let mut start = vec![0];
+        let mut cols = Vec::new();
+        for i in 0..n {
+            cols.extend((0..n).filter(|k| mask[i / 3][k / 3]));
+            start.push(cols.len());
+        }
+        Self { start, cols }
+    }
+}
+
+/// `out = B A^T`: column `i` of the result is `sum_k A[i][k] B[:, k]` over the pattern of `A`.
+/// For symmetric `B` this is `(A B)^T`. Each output column is accumulated in a local array
+/// (registers) from contiguous columns of `B` and stored once.
 #[inline]
-fn mul_block_sparse<const N: usize>(
+fn mul_transposed<const N: usize>(
     a: &SMatrix<f64, N, N>,
-    mask: &BlockMask,
+    pat: &RowPattern,
     b: &SMatrix<f64, N, N>,
     out: &mut SMatrix<f64, N, N>,
 ) {
-    out.fill(0.0);
-    for (i, row) in mask.iter().enumerate().take(N / 3) {
-        for (k, &set) in row.iter().enumerate().take(N / 3) {
-            if set {
-                let a_ik = a.fixed_view::<3, 3>(3 * i, 3 * k);
-                let b_k = b.fixed_view::<3, N>(3 * k, 0);
-                out.fixed_view_mut::<3, N>(3 * i, 0)
-                    .gemm(1.0, &a_ik, &b_k, 1.0);
+    let a = a.as_slice();
+    let b = b.as_slice();
+    let out = out.as_mut_slice();
+    for i in 0..N {
+        let mut acc = [0.0f64; N];
+        for &k in &pat.cols[pat.start[i]..pat.start[i + 1]] {
+            let a_ik = a[k * N + i];
+            let src: &[f64; N] = b[k * N..k * N + N].try_into().expect("N elements");
+            for r in 0..N {
+                acc[r] += a_ik * src[r];
             }
         }
+        out[i * N..i * N + N].copy_from_slice(&acc);
     }
 }
 
 /// Propagates the error covariance over one step with the second-order series transition
 /// matrix, multiplying only structurally non-zero blocks.
+///
+/// Construction allocates the two position lists; stepping does not allocate.
 #[derive(Debug, Clone)]
 pub struct CovPropagator<const N: usize> {
     f_mask: BlockMask,
-    phi_mask: BlockMask,
+    f_t_pat: RowPattern,
+    phi_pat: RowPattern,
     phi: SMatrix<f64, N, N>,
     tmp: SMatrix<f64, N, N>,
 }
@@ -98,7 +136,8 @@ impl<const N: usize> CovPropagator<N> {
         }
         Self {
             f_mask,
-            phi_mask,
+            f_t_pat: RowPattern::new(&transpose_mask(&f_mask, nb), N),
+            phi_pat: RowPattern::new(&phi_mask, N),
             phi: SMatrix::zeros(),
             tmp: SMatrix::zeros(),
         }
@@ -117,8 +156,15 @@ impl<const N: usize> CovPropagator<N> {
     /// `Phi = I + F dt + (F dt)^2 / 2` into `self.phi`.
     #[inline]
     pub fn transition(&mut self, f: &SMatrix<f64, N, N>, dt: f64) {
-        mul_block_sparse(f, &self.f_mask, f, &mut self.tmp);
-        self.phi.copy_from(&(self.tmp * (0.5 * dt * dt) + f * dt));
+        // F F = F (F^T)^T = mul_transposed(F^T, F): column j is sum_k F[k][j] F[:, k].
+        let ft = f.transpose();
+        mul_transposed(&ft, &self.f_t_pat, f, &mut self.tmp);
+        let half_dt2 = 0.5 * dt * dt;
+        let fs = f.as_slice();
+        let f2 = self.tmp.as_slice();
+        for ((p, f), f2) in self.phi.as_mut_slice().iter_mut().zip(fs).zip(f2.iter()) {
+            *p = f * dt + f2 * half_dt2;
+        }
         for i in 0..N {
             self.phi[(i, i)] += 1.0;
         }
@@ -134,14 +180,31 @@ impl<const N: usize> CovPropagator<N> {
         dt: f64,
     ) {
         self.transition(f, dt);
-        let half_q = qc * (0.5 * dt);
-        *p += half_q;
-        mul_block_sparse(&self.phi, &self.phi_mask, p, &mut self.tmp);
+        let half_dt = 0.5 * dt;
+        add_block_diagonal(p, qc, half_dt);
+        // tmp = P Phi^T = (Phi P)^T; transposed in place it is Phi P; then P = (Phi P) Phi^T.
+        mul_transposed(&self.phi, &self.phi_pat, p, &mut self.tmp);
         self.tmp.transpose_mut();
-        mul_block_sparse(&self.phi, &self.phi_mask, &self.tmp, p);
-        *p += half_q;
-        let pt = p.transpose();
-        *p += pt;
-        *p *= 0.5;
+        mul_transposed(&self.phi, &self.phi_pat, &self.tmp, p);
+        add_block_diagonal(p, qc, half_dt);
+        for i in 0..N {
+            for j in i + 1..N {
+                let m = 0.5 * (p[(i, j)] + p[(j, i)]);
+                p[(i, j)] = m;
+                p[(j, i)] = m;
+            }
+        }
+    }
+}
+
+/// `p += s q` for a `q` that is zero outside its 3x3 diagonal blocks (the process noise).
+#[inline]
+fn add_block_diagonal<const N: usize>(p: &mut SMatrix<f64, N, N>, q: &SMatrix<f64, N, N>, s: f64) {
+    for b in (0..N).step_by(3) {
+        for c in b..b + 3 {
+            for r in b..b + 3 {
+                p[(r, c)] += s * q[(r, c)];
+            }
+        }
     }
 }
