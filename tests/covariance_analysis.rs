@@ -111,7 +111,7 @@ fn bad_configuration_is_rejected_with_the_key() {
     for (text, needle) in [
         (format!("states = 16\n{base}"), "states"),
         (
-            format!("duration_s = -1.0\n[stationary]\nlat_deg = 1.0\n[initial_sigma]\n"),
+            "duration_s = -1.0\n[stationary]\nlat_deg = 1.0\n[initial_sigma]\n".to_string(),
             "duration_s",
         ),
         (
