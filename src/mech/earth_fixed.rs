@@ -26,7 +26,7 @@ use crate::earth::rates::earth_rate_e;
 use crate::imu::ImuIncrement;
 
 /// Mechanization in an Earth-fixed Cartesian frame `x` (ECEF or a tangent plane).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 pub struct EarthFixedMech {
     /// ECEF position of the frame origin (zero for ECEF).
     origin_e: Vector3<f64>,
@@ -41,6 +41,8 @@ pub struct EarthFixedMech {
     prev: PrevIncrement,
     last_dr_x: Vector3<f64>,
     last_dv_x: Vector3<f64>,
+    /// Steps whose result was not finite and that were discarded.
+    rejected: u64,
 }
 
 fn quat_of(m: &Matrix3<f64>) -> UnitQuaternion<f64> {
@@ -71,6 +73,7 @@ impl EarthFixedMech {
             prev: PrevIncrement::default(),
             last_dr_x: Vector3::zeros(),
             last_dv_x: Vector3::zeros(),
+            rejected: 0,
         };
         m.set_state(s);
         m
@@ -99,6 +102,7 @@ impl EarthFixedMech {
 impl Mechanization for EarthFixedMech {
     #[inline]
     fn step(&mut self, inc: &ImuIncrement) {
+        let before = *self;
         let dt = inc.dt;
         let (phi_b, dv_b) = self.prev.apply(&inc.dtheta_b, &inc.dv_b);
         let zeta = self.w_ie_x * dt;
@@ -121,6 +125,20 @@ impl Mechanization for EarthFixedMech {
         let q = rotvec_to_quat(&(-zeta)) * self.q_b_x * rotvec_to_quat(&phi_b);
         self.q_b_x = UnitQuaternion::new_normalize(q.into_inner());
         self.t = inc.t;
+        let finite = self
+            .r_x
+            .iter()
+            .chain(self.v_x.iter())
+            .all(|x| x.is_finite())
+            && self.q_b_x.coords.iter().all(|x| x.is_finite());
+        if !finite {
+            *self = before;
+            self.rejected += 1;
+        }
+    }
+
+    fn rejected_steps(&self) -> u64 {
+        self.rejected
     }
 
     fn state(&self) -> NavState {

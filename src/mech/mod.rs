@@ -27,7 +27,14 @@ use crate::imu::ImuIncrement;
 pub trait Mechanization {
     /// Integrates one increment covering `(inc.t - inc.dt, inc.t]`. The increment must already
     /// be corrected for the sensor errors the caller estimates.
+    ///
+    /// A step whose result would not be finite (non-finite or absurd input that slipped past
+    /// the checks of [`crate::imu::IncrementBuilder`]) is discarded: the state stays as it was
+    /// and [`Mechanization::rejected_steps`] counts it.
     fn step(&mut self, inc: &ImuIncrement);
+
+    /// Number of steps discarded because their result was not finite.
+    fn rejected_steps(&self) -> u64;
 
     /// The current state in geodetic form.
     fn state(&self) -> NavState;
@@ -57,7 +64,7 @@ pub enum MechKind {
 }
 
 /// Any of the mechanizations, chosen at run time (static dispatch on the per-sample path).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 pub enum AnyMech {
     /// See [`NedMech`].
     Ned(NedMech),
@@ -82,6 +89,13 @@ impl Mechanization for AnyMech {
         match self {
             Self::Ned(m) => m.step(inc),
             Self::EarthFixed(m) => m.step(inc),
+        }
+    }
+
+    fn rejected_steps(&self) -> u64 {
+        match self {
+            Self::Ned(m) => m.rejected_steps(),
+            Self::EarthFixed(m) => m.rejected_steps(),
         }
     }
 

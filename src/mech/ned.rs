@@ -27,7 +27,7 @@ use crate::earth::rates::{earth_rate_n_sc, transport_rate_n};
 use crate::imu::ImuIncrement;
 
 /// NED-frame mechanization; see the module documentation for the algorithm.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 pub struct NedMech {
     t: f64,
     lat: f64,
@@ -41,6 +41,8 @@ pub struct NedMech {
     last_dlat: f64,
     last_dh: f64,
     last_dv_n: Vector3<f64>,
+    /// Steps whose result was not finite and that were discarded.
+    rejected: u64,
 }
 
 /// Quantities at mid-interval that the velocity and attitude updates share.
@@ -81,7 +83,16 @@ impl NedMech {
             last_dlat: 0.0,
             last_dh: 0.0,
             last_dv_n: Vector3::zeros(),
+            rejected: 0,
         }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.lat.is_finite()
+            && self.lon.is_finite()
+            && self.h.is_finite()
+            && self.v_n.iter().all(|x| x.is_finite())
+            && self.q_b_n.coords.iter().all(|x| x.is_finite())
     }
 
     /// Step 1: coning-corrected rotation vector and sculling-corrected velocity increment.
@@ -144,12 +155,21 @@ impl NedMech {
 impl Mechanization for NedMech {
     #[inline]
     fn step(&mut self, inc: &ImuIncrement) {
+        let before = *self;
         let dt = inc.dt;
         let (phi_b, dv_b) = self.correct_increments(inc);
         let v_old = self.update_velocity(&dv_b, dt);
         let mid = self.update_position(&v_old, dt);
         self.update_attitude(&phi_b, &mid, dt);
         self.t = inc.t;
+        if !self.is_finite() {
+            *self = before;
+            self.rejected += 1;
+        }
+    }
+
+    fn rejected_steps(&self) -> u64 {
+        self.rejected
     }
 
     fn state(&self) -> NavState {
