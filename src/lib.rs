@@ -45,6 +45,7 @@ pub mod attitude;
 pub mod config;
 pub mod earth;
 pub mod errstate;
+pub mod filter;
 pub mod formats;
 pub mod imu;
 pub mod mech;

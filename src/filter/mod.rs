@@ -1,0 +1,3 @@
+//! The aided-navigation error-state Kalman filter.
+
+pub mod update;

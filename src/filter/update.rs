@@ -1,0 +1,179 @@
+//! The Kalman measurement update, in Joseph form, with chi-square gating of the innovation.
+//!
+//! With the error state `dx` (truth minus estimate) and a linearised measurement
+//! `y = z - h(x_hat) = H dx + v`, `v ~ N(0, R)`:
+//! - residual `r = y - H dx_hat` (the current error estimate may be non-zero between resets),
+//! - innovation covariance `S = H P H^T + R`,
+//! - normalised innovation squared `NIS = r^T S^-1 r`, chi-square with `M` degrees of freedom
+//!   when the filter is consistent; a measurement with `NIS` above the gate is rejected,
+//! - gain `K = P H^T S^-1`, `dx_hat += K r`,
+//! - Joseph form `P = (I - K H) P (I - K H)^T + K R K^T`, which keeps `P` symmetric and positive
+//!   definite in floating point for any gain (Bucy and Joseph 1968), then explicitly symmetrised.
+
+use nalgebra::{SMatrix, SVector};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+
+/// A linearised measurement of dimension `M` on an `N`-state error vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Innovation<const M: usize, const N: usize> {
+    /// `z - h(x_hat)`, the measurement minus its prediction from the estimate.
+    pub y: SVector<f64, M>,
+    /// Measurement matrix `dh/dx`.
+    pub h: SMatrix<f64, M, N>,
+    /// Measurement noise covariance.
+    pub r: SMatrix<f64, M, M>,
+}
+
+/// What an update did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum UpdateOutcome {
+    /// Applied; the normalised innovation squared.
+    Accepted {
+        /// NIS of the residual.
+        nis: f64,
+    },
+    /// Rejected by the gate; the state and covariance are unchanged.
+    Rejected {
+        /// NIS of the residual.
+        nis: f64,
+    },
+    /// `S` was not invertible or a value was not finite; nothing changed.
+    Invalid,
+}
+
+impl UpdateOutcome {
+    /// The NIS when the update got as far as computing it.
+    pub fn nis(&self) -> Option<f64> {
+        match self {
+            Self::Accepted { nis } | Self::Rejected { nis } => Some(*nis),
+            Self::Invalid => None,
+        }
+    }
+}
+
+/// The chi-square quantile with `dof` degrees of freedom at probability `p`: the gate that a
+/// consistent filter's NIS exceeds with probability `1 - p`.
+pub fn chi2_gate(dof: usize, p: f64) -> f64 {
+    ChiSquared::new(dof as f64)
+        .map(|d| d.inverse_cdf(p))
+        .unwrap_or(f64::INFINITY)
+}
+
+/// Applies `inn` to (`p`, `dx`). `gate` is the NIS threshold (`f64::INFINITY` accepts all).
+pub fn kalman_update<const M: usize, const N: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    dx: &mut SVector<f64, N>,
+    inn: &Innovation<M, N>,
+    gate: f64,
+) -> UpdateOutcome {
+    let finite = inn.y.iter().all(|v| v.is_finite())
+        && inn.h.iter().all(|v| v.is_finite())
+        && inn.r.iter().all(|v| v.is_finite());
+    if !finite {
+        return UpdateOutcome::Invalid;
+    }
+    let ph_t = *p * inn.h.transpose();
+    let s = inn.h * ph_t + inn.r;
+    let Some(s_inv) = s.try_inverse() else {
+        return UpdateOutcome::Invalid;
+    };
+    let res = inn.y - inn.h * *dx;
+    let nis = (res.transpose() * s_inv * res)[(0, 0)];
+    if !nis.is_finite() || nis < 0.0 {
+        return UpdateOutcome::Invalid;
+    }
+    if nis > gate {
+        return UpdateOutcome::Rejected { nis };
+    }
+    let k = ph_t * s_inv;
+    let new_dx = *dx + k * res;
+    let i_kh = SMatrix::<f64, N, N>::identity() - k * inn.h;
+    let mut new_p = i_kh * *p * i_kh.transpose() + k * inn.r * k.transpose();
+    new_p = 0.5 * (new_p + new_p.transpose());
+    if !new_p.iter().all(|v| v.is_finite()) || !new_dx.iter().all(|v| v.is_finite()) {
+        return UpdateOutcome::Invalid;
+    }
+    *p = new_p;
+    *dx = new_dx;
+    UpdateOutcome::Accepted { nis }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scalar_update_matches_the_textbook_formula() {
+        // Prior N(0, 4), measurement 1.0 with variance 1: posterior mean 0.8, variance 0.8.
+        let mut p = SMatrix::<f64, 1, 1>::new(4.0);
+        let mut dx = SVector::<f64, 1>::zeros();
+        let inn = Innovation {
+            y: SVector::<f64, 1>::new(1.0),
+            h: SMatrix::<f64, 1, 1>::new(1.0),
+            r: SMatrix::<f64, 1, 1>::new(1.0),
+        };
+        let out = kalman_update(&mut p, &mut dx, &inn, f64::INFINITY);
+        assert!((dx[0] - 0.8).abs() < 1e-15);
+        assert!((p[(0, 0)] - 0.8).abs() < 1e-15);
+        // NIS = y^2 / S = 1 / 5.
+        assert!((out.nis().unwrap() - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn chi_square_gates_match_tables() {
+        // Published quantiles: chi2(1, 0.95) = 3.841, chi2(2, 0.99) = 9.210, chi2(3, 0.999) = 16.266.
+        assert!((chi2_gate(1, 0.95) - 3.841).abs() < 1e-3);
+        assert!((chi2_gate(2, 0.99) - 9.210).abs() < 1e-3);
+        assert!((chi2_gate(3, 0.999) - 16.266).abs() < 1e-3);
+    }
+
+    #[test]
+    fn gated_measurement_changes_nothing() {
+        let mut p = SMatrix::<f64, 2, 2>::identity();
+        let mut dx = SVector::<f64, 2>::zeros();
+        let inn = Innovation {
+            y: SVector::<f64, 1>::new(100.0),
+            h: SMatrix::<f64, 1, 2>::new(1.0, 0.0),
+            r: SMatrix::<f64, 1, 1>::new(1.0),
+        };
+        let out = kalman_update(&mut p, &mut dx, &inn, chi2_gate(1, 0.999));
+        assert!(matches!(out, UpdateOutcome::Rejected { .. }));
+        assert_eq!(p, SMatrix::<f64, 2, 2>::identity());
+        assert_eq!(dx, SVector::<f64, 2>::zeros());
+        let nan = Innovation {
+            y: SVector::<f64, 1>::new(f64::NAN),
+            ..inn
+        };
+        assert_eq!(
+            kalman_update(&mut p, &mut dx, &nan, f64::INFINITY),
+            UpdateOutcome::Invalid
+        );
+    }
+
+    #[test]
+    fn joseph_form_keeps_the_covariance_symmetric_and_non_negative_with_a_tiny_r() {
+        let mut p = SMatrix::<f64, 3, 3>::new(1e6, 5e2, 0.0, 5e2, 1.0, 0.0, 0.0, 0.0, 1e-6);
+        let mut dx = SVector::<f64, 3>::zeros();
+        for _ in 0..50 {
+            let inn = Innovation {
+                y: SVector::<f64, 1>::new(0.1),
+                h: SMatrix::<f64, 1, 3>::new(1.0, 1.0, 0.0),
+                r: SMatrix::<f64, 1, 1>::new(1e-12),
+            };
+            kalman_update(&mut p, &mut dx, &inn, f64::INFINITY);
+        }
+        // The measured direction is now known to about 1e-7; P stays symmetric and its
+        // eigenvalues non-negative to rounding.
+        assert_eq!(p, p.transpose());
+        let min_eig = p.symmetric_eigenvalues().min();
+        assert!(min_eig > -1e-12 * p.norm(), "{min_eig} {p}");
+        assert!(
+            p[(0, 0)] > 0.5 && p[(1, 1)] > 0.5,
+            "the unmeasured direction x0 - x1 keeps its variance"
+        );
+        assert!(
+            p[(2, 2)] == 1e-6,
+            "an unobserved, uncorrelated state is untouched"
+        );
+    }
+}
