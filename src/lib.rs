@@ -33,6 +33,7 @@
 //! - [`attitude`]: Euler angles, rotation vectors, skew matrices.
 //! - [`imu`]: IMU samples (rates or increments), validation, instrument error models.
 //! - [`mech`]: strapdown mechanizations (NED, ECEF, tangent plane) behind one trait.
+//! - [`gnss`]: GNSS fixes (antenna position and velocity with sigmas) as the filter consumes them.
 //! - [`errstate`]: the linear error-state model (F, G, Q), its discretisation and propagation.
 //! - [`analysis`]: covariance (linear-model simulation) analysis.
 //! - [`sim`]: the truth simulator behind `navd-sim`.
@@ -47,6 +48,7 @@ pub mod earth;
 pub mod errstate;
 pub mod filter;
 pub mod formats;
+pub mod gnss;
 pub mod imu;
 pub mod mech;
 pub mod replay;
