@@ -264,12 +264,15 @@ impl ImuErrorGenerator {
         )
     }
 
-    /// Measured increments over the interval ending at the current epoch, from the true
-    /// `dtheta_b` (rad) and `dv_b` (m/s).
+    /// Measured increments over the interval of length `dt` ending at the current epoch, from
+    /// the true `dtheta_b` (rad) and `dv_b` (m/s). `dt` is the actual interval, which differs
+    /// from the nominal one by the rounding of the epoch times; the white noise uses the nominal
+    /// interval.
     pub fn apply_increments(
         &self,
         dtheta_b: &Vector3<f64>,
         dv_b: &Vector3<f64>,
+        dt: f64,
     ) -> (Vector3<f64>, Vector3<f64>) {
         if !self.enabled {
             return (*dtheta_b, *dv_b);
@@ -277,8 +280,8 @@ impl ImuErrorGenerator {
         let b = self.bias();
         let (nw, nf) = self.increment_noise();
         (
-            self.gain[0] * dtheta_b + b.gyro * self.dt + nw,
-            self.gain[1] * dv_b + b.accel * self.dt + nf,
+            self.gain[0] * dtheta_b + b.gyro * dt + nw,
+            self.gain[1] * dv_b + b.accel * dt + nf,
         )
     }
 }

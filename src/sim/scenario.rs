@@ -17,12 +17,12 @@ use crate::imu::{ImuErrorSpec, ImuErrors};
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("{file}: cannot read the scenario: {source}")]
+    #[error("{file}: cannot read the scenario: {error}")]
     Io {
         /// File name.
         file: String,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (in the message, so not also reported as the source).
+        error: std::io::Error,
     },
     /// The TOML is malformed or has an unknown key, a missing key or a value of the wrong type;
     /// toml's message carries the line and column.
@@ -146,9 +146,9 @@ impl Scenario {
     /// Reads and validates a scenario file.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
             file: file.clone(),
-            source,
+            error,
         })?;
         let stem = path
             .file_stem()

@@ -449,7 +449,7 @@ fn imu(cx: &Ctx, s: &Spanned<ImuSpec>) -> Result<ImuConfig, ScenarioError> {
     let sp = s.span();
     let s = s.get_ref();
     let rate_hz = cx.range(&sp, "imu.rate_hz", s.rate_hz, 1.0, 1.0e4)?;
-    if s.substeps < 2 || s.substeps > 64 || s.substeps % 2 != 0 {
+    if s.substeps < 2 || s.substeps > 64 || !s.substeps.is_multiple_of(2) {
         return Err(cx.err(
             &sp,
             "imu.substeps",

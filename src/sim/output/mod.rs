@@ -56,12 +56,12 @@ const EULER_DECIMALS: usize = 9;
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     /// A file could not be created or written.
-    #[error("{path}: {source}")]
+    #[error("{}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (in the message, so not also reported as the source).
+        error: std::io::Error,
     },
     /// The scenario cannot be simulated.
     #[error(transparent)]
@@ -87,9 +87,9 @@ struct Out {
 impl Out {
     fn create(dir: &Path, name: &str, header: Option<&str>) -> Result<Self, OutputError> {
         let path = dir.join(name);
-        let file = File::create(&path).map_err(|source| OutputError::Io {
+        let file = File::create(&path).map_err(|error| OutputError::Io {
             path: path.clone(),
-            source,
+            error,
         })?;
         let mut out = Self {
             path,
@@ -106,16 +106,16 @@ impl Out {
         self.w
             .write_all(bytes)
             .and_then(|_| self.w.write_all(b"\n"))
-            .map_err(|source| OutputError::Io {
+            .map_err(|error| OutputError::Io {
                 path: self.path.clone(),
-                source,
+                error,
             })
     }
 
     fn finish(mut self) -> Result<(), OutputError> {
-        self.w.flush().map_err(|source| OutputError::Io {
+        self.w.flush().map_err(|error| OutputError::Io {
             path: self.path.clone(),
-            source,
+            error,
         })
     }
 }
@@ -135,7 +135,7 @@ pub struct SimWriter {
 }
 
 fn io_err(path: PathBuf) -> impl FnOnce(std::io::Error) -> OutputError {
-    move |source| OutputError::Io { path, source }
+    move |error| OutputError::Io { path, error }
 }
 
 impl SimWriter {
