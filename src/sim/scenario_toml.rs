@@ -209,9 +209,11 @@ impl Ctx<'_> {
             .collect();
         for leaf in key.rsplit('.') {
             for (i, l) in table.iter().enumerate().skip(1) {
-                if let Some(rest) = l.trim_start().strip_prefix(leaf)
-                    && rest.trim_start().starts_with('=')
-                {
+                let assigns = l
+                    .trim_start()
+                    .strip_prefix(leaf)
+                    .is_some_and(|rest| rest.trim_start().starts_with('='));
+                if assigns {
                     return header + i;
                 }
             }
@@ -449,7 +451,7 @@ fn imu(cx: &Ctx, s: &Spanned<ImuSpec>) -> Result<ImuConfig, ScenarioError> {
     let sp = s.span();
     let s = s.get_ref();
     let rate_hz = cx.range(&sp, "imu.rate_hz", s.rate_hz, 1.0, 1.0e4)?;
-    if s.substeps < 2 || s.substeps > 64 || !s.substeps.is_multiple_of(2) {
+    if s.substeps < 2 || s.substeps > 64 || s.substeps % 2 != 0 {
         return Err(cx.err(
             &sp,
             "imu.substeps",

@@ -85,7 +85,7 @@ impl Simulator {
         if !(imu.rate_hz.is_finite() && imu.rate_hz > 0.0) {
             return Err(SimError::Imu("rate_hz must be > 0"));
         }
-        if imu.substeps < 2 || !imu.substeps.is_multiple_of(2) {
+        if imu.substeps < 2 || imu.substeps % 2 != 0 {
             return Err(SimError::Imu("substeps must be even and >= 2"));
         }
         let profile = MotionProfile::new(scenario.motion_start(), &scenario.segments)?;
