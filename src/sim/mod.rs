@@ -11,7 +11,7 @@
 //!   measured rates and increments, bias, any GNSS fix due) per IMU epoch, so that the same core
 //!   can feed a live daemon;
 //! - [`output`]: the files (`truth.csv`, `imu.csv`, ...), layered on the generator;
-//! - [`scenario`]: the validated configuration, loaded from TOML ([`scenario_toml`]).
+//! - [`scenario`]: the validated configuration, loaded from TOML ([`scenario::schema`]).
 
 pub mod gnss;
 pub mod imu_errors;
@@ -19,7 +19,6 @@ pub mod output;
 pub mod profile;
 pub mod pulse;
 pub mod scenario;
-pub mod scenario_toml;
 pub mod simulator;
 pub mod trajectory;
 

@@ -1,8 +1,11 @@
 //! A validated simulation scenario in SI units, and how to load one from TOML.
 //!
-//! The TOML schema (every key, its unit and default) is [`super::scenario_toml`]; the examples
-//! under `config/sim/` comment every key. Loading checks every value and reports the first
-//! problem as a [`ScenarioError`] naming the file, the line and the key.
+//! The TOML schema (every key, its unit and default) is [`schema`]; the examples under
+//! `config/sim/` comment every key. Loading ([`validate`]) checks every value and reports the
+//! first problem as a [`ScenarioError`] naming the file, the line and the key.
+
+pub mod schema;
+pub mod validate;
 
 use std::path::Path;
 
@@ -160,7 +163,7 @@ impl Scenario {
     /// Validates a scenario from TOML text; `file` names it in errors, `default_name` is the
     /// label when the text has no `name`.
     pub fn from_toml(text: &str, file: &str, default_name: &str) -> Result<Self, ScenarioError> {
-        super::scenario_toml::parse(text, file, default_name)
+        validate::parse(text, file, default_name)
     }
 
     /// Total duration of the segments (s).

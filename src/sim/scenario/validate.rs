@@ -1,189 +1,19 @@
-//! The scenario TOML schema and its validation into a [`Scenario`].
-//!
-//! ```toml
-//! name = "drive"                  # optional label (default: the file stem)
-//! [start]                         # initial state
-//! t_s = 0.0                       # time of the first epoch (s), default 0
-//! lat_deg = 30.5                  # latitude (deg), |lat| <= 89
-//! lon_deg = 114.3                 # longitude (deg), [-180, 180]
-//! h_m = 20.0                      # ellipsoidal height (m)
-//! roll_deg = 0.0                  # roll offset (deg), default 0
-//! pitch_deg = 0.0                 # initial slope (deg), default 0
-//! yaw_deg = 45.0                  # initial heading (deg), default 0
-//! speed_mps = 0.0                 # initial speed (m/s), default 0
-//! [motion]                        # optional
-//! ramp_s = 2.0                    # default ramp of every pulse (s), default 2
-//! roll_per_lateral_accel_deg_per_mps2 = 0.0   # bank model gain, default 0 (no roll)
-//! [[segment]]                     # one table per segment, in order
-//! kind = "turn"                   # static | accelerate | turn | climb | hold
-//! duration_s = 10.0               # (s) > 0
-//! angle_deg = 90.0                # turn: heading change, or yaw_rate_deg_s = plateau rate
-//! # speed_mps (accelerate), slope_deg (climb), ramp_s (any pulse) as applicable
-//! [imu]
-//! rate_hz = 200.0                 # output rate (Hz)
-//! substeps = 8                    # quadrature substeps per interval (even, 2..=64), default 8
-//! errors_enabled = true           # default true
-//! seed = 1                        # default 1
-//! [imu.errors.gyro]               # navd::imu::ImuErrorSpec (datasheet units)
-//! [imu.errors.accel]
-//! [gnss]                          # optional: no table, no GNSS
-//! rate_hz = 1.0                   # (Hz) <= IMU rate
-//! offset_s = 0.0                  # measurement times t0 + offset + j / rate, [0, 1/rate)
-//! sigma_h_m = 1.5                 # north/east position sigma (m) > 0
-//! sigma_v_m = 2.0                 # down position sigma (m) > 0
-//! sigma_vel_mps = 0.05            # velocity sigma per axis (m/s) > 0
-//! lever_arm_b_m = [0.0, 0.0, 0.0] # antenna in the body frame (m), default 0
-//! latency_s = 0.0                 # delivery delay (s) >= 0, default 0
-//! noise_enabled = true            # default true
-//! seed = 2                        # default 2
-//! [[gnss.outage]]                 # optional, any number
-//! start_s = 300.0                 # no fix with start_s <= t <= end_s
-//! end_s = 360.0
-//! ```
+//! Validation of a parsed scenario file into a [`Scenario`]: every value is checked, and the
+//! first problem is reported with the file, the line of the key (or of its table) and the key.
 
 use std::ops::Range;
 
 use nalgebra::Vector3;
-use serde::Deserialize;
 use toml::Spanned;
 
-use super::profile::{MAX_ANGLE, MotionProfile, SegmentCommand};
-use super::scenario::{GnssConfig, ImuConfig, Outage, Scenario, ScenarioError, StartState};
+use super::schema::{FileSpec, GnssSpec, ImuSpec, Kind, SegmentSpec, StartSpec, default_ramp};
+use super::{GnssConfig, ImuConfig, Outage, Scenario, ScenarioError, StartState};
 use crate::attitude::Euler;
 use crate::earth::Geodetic;
 use crate::imu::ImuErrorSpec;
 use crate::imu::error_model::ErrorSpecError;
+use crate::sim::profile::{MAX_ANGLE, MotionProfile, SegmentCommand};
 use crate::units::deg_to_rad;
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileSpec {
-    name: Option<String>,
-    start: Spanned<StartSpec>,
-    motion: Option<Spanned<MotionSpec>>,
-    segment: Vec<Spanned<SegmentSpec>>,
-    imu: Spanned<ImuSpec>,
-    gnss: Option<Spanned<GnssSpec>>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct StartSpec {
-    #[serde(default)]
-    t_s: f64,
-    lat_deg: f64,
-    lon_deg: f64,
-    h_m: f64,
-    #[serde(default)]
-    roll_deg: f64,
-    #[serde(default)]
-    pitch_deg: f64,
-    #[serde(default)]
-    yaw_deg: f64,
-    #[serde(default)]
-    speed_mps: f64,
-}
-
-fn default_ramp() -> f64 {
-    2.0
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MotionSpec {
-    #[serde(default = "default_ramp")]
-    ramp_s: f64,
-    #[serde(default)]
-    roll_per_lateral_accel_deg_per_mps2: f64,
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-enum Kind {
-    Static,
-    Accelerate,
-    Turn,
-    Climb,
-    Hold,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SegmentSpec {
-    kind: Kind,
-    duration_s: f64,
-    speed_mps: Option<f64>,
-    angle_deg: Option<f64>,
-    yaw_rate_deg_s: Option<f64>,
-    slope_deg: Option<f64>,
-    ramp_s: Option<f64>,
-}
-
-fn default_substeps() -> usize {
-    8
-}
-fn default_true() -> bool {
-    true
-}
-fn default_imu_seed() -> u64 {
-    1
-}
-fn default_gnss_seed() -> u64 {
-    2
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ImuSpec {
-    rate_hz: f64,
-    #[serde(default = "default_substeps")]
-    substeps: usize,
-    #[serde(default = "default_true")]
-    errors_enabled: bool,
-    #[serde(default = "default_imu_seed")]
-    seed: u64,
-    #[serde(default)]
-    errors: ImuErrorSpec,
-}
-
-impl ImuSpec {
-    /// Span of the `[imu.errors.<triad>]` header when the file has one, else of `[imu]`.
-    fn errors_span(&self, triad: &str, imu: &Range<usize>, text: &str) -> Range<usize> {
-        let header = format!("[imu.errors.{triad}]");
-        match text.find(&header) {
-            Some(i) => i..i + header.len(),
-            None => imu.clone(),
-        }
-    }
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct OutageSpec {
-    start_s: f64,
-    end_s: f64,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct GnssSpec {
-    rate_hz: f64,
-    #[serde(default)]
-    offset_s: f64,
-    sigma_h_m: f64,
-    sigma_v_m: f64,
-    sigma_vel_mps: f64,
-    #[serde(default)]
-    lever_arm_b_m: [f64; 3],
-    #[serde(default)]
-    latency_s: f64,
-    #[serde(default = "default_true")]
-    noise_enabled: bool,
-    #[serde(default = "default_gnss_seed")]
-    seed: u64,
-    #[serde(default)]
-    outage: Vec<Spanned<OutageSpec>>,
-}
 
 /// Error context: the file name and text, to turn byte spans into line numbers.
 struct Ctx<'a> {
@@ -263,7 +93,7 @@ impl Ctx<'_> {
 }
 
 /// Parses and validates a scenario (see the module documentation for the schema).
-pub(crate) fn parse(text: &str, file: &str, default_name: &str) -> Result<Scenario, ScenarioError> {
+pub(super) fn parse(text: &str, file: &str, default_name: &str) -> Result<Scenario, ScenarioError> {
     let spec: FileSpec = toml::from_str(text).map_err(|e| ScenarioError::Toml {
         file: file.to_string(),
         message: e.to_string(),
