@@ -8,7 +8,7 @@
 //! - `s`: scale-factor error (random constant);
 //! - `M`: misalignment / non-orthogonality (random constant, off-diagonal).
 //!
-//! [`ImuErrorSpec`] holds the datasheet values as written in TOML (deg/h, deg/sqrt(h), mg,
+//! [`ImuErrorSpec`] ([`GyroErrorSpec`], [`AccelErrorSpec`]) holds the datasheet values as written in TOML (deg/h, deg/sqrt(h), mg,
 //! m/s/sqrt(h), ppm, mrad, s); [`ImuErrors`] is the same model in SI, used by the simulator, the
 //! error-state model and the covariance analysis. All values are one-sigma per axis.
 
@@ -16,32 +16,48 @@ use serde::{Deserialize, Serialize};
 
 use crate::units;
 
-/// Datasheet description of one sensor triad (all fields optional, default 0 = absent).
+/// Datasheet description of the gyro triad (all fields optional, default 0 = absent).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct SensorErrorSpec {
-    /// Gyro: turn-on bias, random constant (deg/h).
+pub struct GyroErrorSpec {
+    /// Turn-on bias, random constant (deg/h).
     #[serde(default)]
     pub bias_deg_per_h: f64,
-    /// Gyro: angle random walk (deg/sqrt(h)).
+    /// Angle random walk (deg/sqrt(h)).
     #[serde(default)]
     pub arw_deg_per_sqrt_h: f64,
-    /// Gyro: bias instability, Gauss-Markov steady-state sigma (deg/h).
+    /// Bias instability, Gauss-Markov steady-state sigma (deg/h).
     #[serde(default)]
     pub bias_instability_deg_per_h: f64,
-    /// Gyro: rate random walk ((deg/h)/sqrt(h)).
+    /// Rate random walk ((deg/h)/sqrt(h)).
     #[serde(default)]
     pub rate_random_walk_deg_per_h_per_sqrt_h: f64,
-    /// Accelerometer: turn-on bias, random constant (mg).
+    /// Correlation time of the bias instability (s); 0 means "not given" and is only allowed
+    /// when there is no bias instability.
+    #[serde(default)]
+    pub bias_correlation_time_s: f64,
+    /// Scale-factor error (ppm).
+    #[serde(default)]
+    pub scale_factor_ppm: f64,
+    /// Axis misalignment / non-orthogonality (mrad).
+    #[serde(default)]
+    pub misalignment_mrad: f64,
+}
+
+/// Datasheet description of the accelerometer triad (all fields optional, default 0 = absent).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AccelErrorSpec {
+    /// Turn-on bias, random constant (mg).
     #[serde(default)]
     pub bias_mg: f64,
-    /// Accelerometer: velocity random walk ((m/s)/sqrt(h)).
+    /// Velocity random walk ((m/s)/sqrt(h)).
     #[serde(default)]
     pub vrw_m_per_s_per_sqrt_h: f64,
-    /// Accelerometer: bias instability, Gauss-Markov steady-state sigma (mg).
+    /// Bias instability, Gauss-Markov steady-state sigma (mg).
     #[serde(default)]
     pub bias_instability_mg: f64,
-    /// Accelerometer: acceleration random walk (mg/sqrt(h)).
+    /// Acceleration random walk (mg/sqrt(h)).
     #[serde(default)]
     pub accel_random_walk_mg_per_sqrt_h: f64,
     /// Correlation time of the bias instability (s); 0 means "not given" and is only allowed
@@ -56,16 +72,16 @@ pub struct SensorErrorSpec {
     pub misalignment_mrad: f64,
 }
 
-/// Datasheet description of an IMU: one [`SensorErrorSpec`] per triad.
+/// Datasheet description of an IMU: one spec per triad, `[gyro]` and `[accel]`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ImuErrorSpec {
     /// Gyro triad.
     #[serde(default)]
-    pub gyro: SensorErrorSpec,
+    pub gyro: GyroErrorSpec,
     /// Accelerometer triad.
     #[serde(default)]
-    pub accel: SensorErrorSpec,
+    pub accel: AccelErrorSpec,
 }
 
 /// One sensor triad's error model in SI units (gyro: rad, s; accelerometer: m, s).
@@ -123,8 +139,10 @@ pub struct ImuErrors {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ErrorSpecError {
     /// A value is negative or not finite.
-    #[error("{key} = {value} must be finite and not negative")]
+    #[error("{triad}.{key} = {value} must be finite and not negative")]
     Invalid {
+        /// "gyro" or "accel".
+        triad: &'static str,
         /// The TOML key.
         key: &'static str,
         /// The value given.
@@ -138,83 +156,114 @@ pub enum ErrorSpecError {
     },
 }
 
-impl SensorErrorSpec {
-    fn check(&self, triad: &'static str) -> Result<(), ErrorSpecError> {
-        let fields: [(&'static str, f64); 11] = [
-            ("bias_deg_per_h", self.bias_deg_per_h),
-            ("arw_deg_per_sqrt_h", self.arw_deg_per_sqrt_h),
-            (
-                "bias_instability_deg_per_h",
-                self.bias_instability_deg_per_h,
-            ),
-            (
-                "rate_random_walk_deg_per_h_per_sqrt_h",
+/// Checks that each `(key, value)` is finite and not negative, and that a bias instability
+/// comes with its correlation time.
+fn check_values(
+    triad: &'static str,
+    fields: &[(&'static str, f64)],
+    has_gm: bool,
+    tau: f64,
+) -> Result<(), ErrorSpecError> {
+    for &(key, value) in fields {
+        if !value.is_finite() || value < 0.0 {
+            return Err(ErrorSpecError::Invalid { triad, key, value });
+        }
+    }
+    if has_gm && tau <= 0.0 {
+        return Err(ErrorSpecError::MissingCorrelationTime { triad });
+    }
+    Ok(())
+}
+
+/// The parts common to both triads: correlation time, scale factor, misalignment.
+fn common(tau_s: f64, scale_factor_ppm: f64, misalignment_mrad: f64) -> SensorErrors {
+    SensorErrors {
+        gm_tau: if tau_s > 0.0 { tau_s } else { f64::INFINITY },
+        scale: units::ppm_to_ratio(scale_factor_ppm),
+        misalignment: misalignment_mrad * 1e-3,
+        ..SensorErrors::default()
+    }
+}
+
+impl GyroErrorSpec {
+    fn to_si(&self) -> Result<SensorErrors, ErrorSpecError> {
+        check_values(
+            "gyro",
+            &[
+                ("bias_deg_per_h", self.bias_deg_per_h),
+                ("arw_deg_per_sqrt_h", self.arw_deg_per_sqrt_h),
+                (
+                    "bias_instability_deg_per_h",
+                    self.bias_instability_deg_per_h,
+                ),
+                (
+                    "rate_random_walk_deg_per_h_per_sqrt_h",
+                    self.rate_random_walk_deg_per_h_per_sqrt_h,
+                ),
+                ("bias_correlation_time_s", self.bias_correlation_time_s),
+                ("scale_factor_ppm", self.scale_factor_ppm),
+                ("misalignment_mrad", self.misalignment_mrad),
+            ],
+            self.bias_instability_deg_per_h > 0.0,
+            self.bias_correlation_time_s,
+        )?;
+        Ok(SensorErrors {
+            bias: units::deg_per_h_to_rad_per_s(self.bias_deg_per_h),
+            white: units::deg_per_sqrt_h_to_rad_per_sqrt_s(self.arw_deg_per_sqrt_h),
+            gm_sigma: units::deg_per_h_to_rad_per_s(self.bias_instability_deg_per_h),
+            random_walk: units::deg_per_h_per_sqrt_h_to_rad_per_s_per_sqrt_s(
                 self.rate_random_walk_deg_per_h_per_sqrt_h,
             ),
-            ("bias_mg", self.bias_mg),
-            ("vrw_m_per_s_per_sqrt_h", self.vrw_m_per_s_per_sqrt_h),
-            ("bias_instability_mg", self.bias_instability_mg),
-            (
-                "accel_random_walk_mg_per_sqrt_h",
+            ..common(
+                self.bias_correlation_time_s,
+                self.scale_factor_ppm,
+                self.misalignment_mrad,
+            )
+        })
+    }
+}
+
+impl AccelErrorSpec {
+    fn to_si(&self) -> Result<SensorErrors, ErrorSpecError> {
+        check_values(
+            "accel",
+            &[
+                ("bias_mg", self.bias_mg),
+                ("vrw_m_per_s_per_sqrt_h", self.vrw_m_per_s_per_sqrt_h),
+                ("bias_instability_mg", self.bias_instability_mg),
+                (
+                    "accel_random_walk_mg_per_sqrt_h",
+                    self.accel_random_walk_mg_per_sqrt_h,
+                ),
+                ("bias_correlation_time_s", self.bias_correlation_time_s),
+                ("scale_factor_ppm", self.scale_factor_ppm),
+                ("misalignment_mrad", self.misalignment_mrad),
+            ],
+            self.bias_instability_mg > 0.0,
+            self.bias_correlation_time_s,
+        )?;
+        Ok(SensorErrors {
+            bias: units::mg_to_m_per_s2(self.bias_mg),
+            white: units::m_per_s_per_sqrt_h_to_m_per_s_per_sqrt_s(self.vrw_m_per_s_per_sqrt_h),
+            gm_sigma: units::mg_to_m_per_s2(self.bias_instability_mg),
+            random_walk: units::mg_per_sqrt_h_to_m_per_s2_per_sqrt_s(
                 self.accel_random_walk_mg_per_sqrt_h,
             ),
-            ("bias_correlation_time_s", self.bias_correlation_time_s),
-            ("scale_factor_ppm", self.scale_factor_ppm),
-            ("misalignment_mrad", self.misalignment_mrad),
-        ];
-        for (key, value) in fields {
-            if !value.is_finite() || value < 0.0 {
-                return Err(ErrorSpecError::Invalid { key, value });
-            }
-        }
-        let has_gm = self.bias_instability_deg_per_h > 0.0 || self.bias_instability_mg > 0.0;
-        if has_gm && self.bias_correlation_time_s <= 0.0 {
-            return Err(ErrorSpecError::MissingCorrelationTime { triad });
-        }
-        Ok(())
-    }
-
-    fn common(&self) -> SensorErrors {
-        SensorErrors {
-            gm_tau: if self.bias_correlation_time_s > 0.0 {
-                self.bias_correlation_time_s
-            } else {
-                f64::INFINITY
-            },
-            scale: units::ppm_to_ratio(self.scale_factor_ppm),
-            misalignment: self.misalignment_mrad * 1e-3,
-            ..SensorErrors::default()
-        }
+            ..common(
+                self.bias_correlation_time_s,
+                self.scale_factor_ppm,
+                self.misalignment_mrad,
+            )
+        })
     }
 }
 
 impl ImuErrorSpec {
-    /// Checks every value and converts to SI. Accelerometer fields under `[gyro]` (and the
-    /// reverse) are ignored by design: each triad reads only its own units.
+    /// Checks every value and converts to SI.
     pub fn to_si(&self) -> Result<ImuErrors, ErrorSpecError> {
-        self.gyro.check("gyro")?;
-        self.accel.check("accel")?;
-        let g = &self.gyro;
-        let a = &self.accel;
         Ok(ImuErrors {
-            gyro: SensorErrors {
-                bias: units::deg_per_h_to_rad_per_s(g.bias_deg_per_h),
-                white: units::deg_per_sqrt_h_to_rad_per_sqrt_s(g.arw_deg_per_sqrt_h),
-                gm_sigma: units::deg_per_h_to_rad_per_s(g.bias_instability_deg_per_h),
-                random_walk: units::deg_per_h_per_sqrt_h_to_rad_per_s_per_sqrt_s(
-                    g.rate_random_walk_deg_per_h_per_sqrt_h,
-                ),
-                ..g.common()
-            },
-            accel: SensorErrors {
-                bias: units::mg_to_m_per_s2(a.bias_mg),
-                white: units::m_per_s_per_sqrt_h_to_m_per_s_per_sqrt_s(a.vrw_m_per_s_per_sqrt_h),
-                gm_sigma: units::mg_to_m_per_s2(a.bias_instability_mg),
-                random_walk: units::mg_per_sqrt_h_to_m_per_s2_per_sqrt_s(
-                    a.accel_random_walk_mg_per_sqrt_h,
-                ),
-                ..a.common()
-            },
+            gyro: self.gyro.to_si()?,
+            accel: self.accel.to_si()?,
         })
     }
 }
@@ -254,10 +303,13 @@ mod tests {
     fn bad_values_name_the_key() {
         let spec: ImuErrorSpec = toml::from_str("[gyro]\nbias_deg_per_h = -1.0\n").unwrap();
         let err = spec.to_si().unwrap_err().to_string();
-        assert!(err.contains("bias_deg_per_h"), "{err}");
+        assert!(err.contains("gyro.bias_deg_per_h"), "{err}");
         let spec: ImuErrorSpec = toml::from_str("[accel]\nbias_instability_mg = 0.1\n").unwrap();
         assert!(spec.to_si().unwrap_err().to_string().contains("accel"));
         let e = toml::from_str::<ImuErrorSpec>("[gyro]\nbias_deg_per_hr = 1.0\n").unwrap_err();
         assert!(e.to_string().contains("bias_deg_per_hr"), "{e}");
+        // A key of the other triad is an unknown key, not silently dropped.
+        let e = toml::from_str::<ImuErrorSpec>("[accel]\nbias_deg_per_h = 1.0\n").unwrap_err();
+        assert!(e.to_string().contains("bias_deg_per_h"), "{e}");
     }
 }

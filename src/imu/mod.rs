@@ -5,5 +5,5 @@ pub mod error_model;
 pub mod sample;
 pub mod stationary;
 
-pub use error_model::{ImuErrorSpec, ImuErrors, SensorErrorSpec, SensorErrors};
+pub use error_model::{AccelErrorSpec, GyroErrorSpec, ImuErrorSpec, ImuErrors, SensorErrors};
 pub use sample::{ImuIncrement, ImuLimits, ImuSample, IncrementBuilder, SampleError, SampleKind};

@@ -7,12 +7,12 @@
 //! - position `dlat/dt = v_N / (R_M + h)`, `dlon/dt = v_E / ((R_N + h) cos lat)`, `dh/dt = -v_D`.
 //!
 //! One step, in this order (Savage's velocity-position-attitude sequence, as in KF-GINS):
-//! 1. [`NedMech::correct_increments`]: two-sample coning and sculling;
-//! 2. [`NedMech::update_velocity`]: the specific-force increment resolved in `n(k-1)`, carried to
+//! 1. `NedMech::correct_increments`: two-sample coning and sculling;
+//! 2. `NedMech::update_velocity`: the specific-force increment resolved in `n(k-1)`, carried to
 //!    `n(k)` by half the navigation-frame rotation, plus gravity and Coriolis at the mid-interval
 //!    state extrapolated from the previous step;
-//! 3. [`NedMech::update_position`]: trapezoidal velocity, radii at mid-interval latitude;
-//! 4. [`NedMech::update_attitude`]: `c_b_n(k) = exp(-[zeta x]) c_b_n(k-1) exp([phi x])`, with the
+//! 3. `NedMech::update_position`: trapezoidal velocity, radii at mid-interval latitude;
+//! 4. `NedMech::update_attitude`: `c_b_n(k) = exp(-[zeta x]) c_b_n(k-1) exp([phi x])`, with the
 //!    body rotation vector `phi` and the navigation-frame rotation `zeta = w_in_n dt`, evaluated
 //!    at the mid-interval state now known from steps 2 and 3.
 
