@@ -30,7 +30,8 @@ impl SensorEstimates {
         ImuIncrement {
             t: raw.t,
             dt,
-            dtheta_b: (raw.dtheta_b - self.b_g * dt).component_div(&(Vector3::repeat(1.0) + self.s_g)),
+            dtheta_b: (raw.dtheta_b - self.b_g * dt)
+                .component_div(&(Vector3::repeat(1.0) + self.s_g)),
             dv_b: (raw.dv_b - self.b_a * dt).component_div(&(Vector3::repeat(1.0) + self.s_a)),
         }
     }
@@ -73,7 +74,10 @@ mod tests {
             dv_b: Vector3::new(0.01, 0.02, -0.049),
         };
         let raw = ImuIncrement {
-            dtheta_b: truth.dtheta_b.component_mul(&(Vector3::repeat(1.0) + est.s_g)) + est.b_g * dt,
+            dtheta_b: truth
+                .dtheta_b
+                .component_mul(&(Vector3::repeat(1.0) + est.s_g))
+                + est.b_g * dt,
             dv_b: truth.dv_b.component_mul(&(Vector3::repeat(1.0) + est.s_a)) + est.b_a * dt,
             ..truth
         };

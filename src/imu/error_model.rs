@@ -186,7 +186,7 @@ fn common(tau_s: f64, scale_factor_ppm: f64, misalignment_mrad: f64) -> SensorEr
 }
 
 impl GyroErrorSpec {
-    fn to_si(&self) -> Result<SensorErrors, ErrorSpecError> {
+    fn to_si(self) -> Result<SensorErrors, ErrorSpecError> {
         check_values(
             "gyro",
             &[
@@ -224,7 +224,7 @@ impl GyroErrorSpec {
 }
 
 impl AccelErrorSpec {
-    fn to_si(&self) -> Result<SensorErrors, ErrorSpecError> {
+    fn to_si(self) -> Result<SensorErrors, ErrorSpecError> {
         check_values(
             "accel",
             &[
