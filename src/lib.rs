@@ -41,6 +41,7 @@
 //! - [`replay`]: the offline driver behind `navd-replay`.
 #![warn(missing_docs)]
 
+pub mod align;
 pub mod analysis;
 pub mod attitude;
 pub mod config;
@@ -50,6 +51,7 @@ pub mod filter;
 pub mod formats;
 pub mod gnss;
 pub mod imu;
+pub mod measurements;
 pub mod mech;
 pub mod replay;
 pub mod sim;
