@@ -1,0 +1,233 @@
+//! The running filter's step over one record: external measurements at their own times, the
+//! covariance propagation, the filter-generated constraints (ZUPT, ZARU, NHC) and the issue of
+//! the correction.
+
+use nalgebra::SMatrix;
+
+use super::Aiding;
+use super::kf::KfState;
+use crate::errstate::layout::{POS, VEL};
+use crate::filter::records::{CorrectionKind, EpochRecord, split_error};
+use crate::filter::update::{UpdateOutcome, chi2_gate};
+use crate::gnss::GnssFix;
+use crate::measurements::stationary::window_stats;
+use crate::measurements::{Aid, Prior, altitude, gnss, heading, nhc, zero_motion};
+use crate::mech::NavState;
+
+/// The nominal state at `t` between the records `prev` and `rec` (`prev.t < t <= rec.t`):
+/// linear in position and velocity, spherical in attitude. If a correction was applied at
+/// `rec`, the state before it is `prev` moved by its velocity.
+pub(super) fn interpolate(prev: Option<&EpochRecord>, rec: &EpochRecord, t: f64) -> NavState {
+    let Some(p) = prev.filter(|p| p.nav_valid) else {
+        return rec.state;
+    };
+    let span = rec.raw.t - p.raw.t;
+    if span <= 0.0 || t >= rec.raw.t {
+        return rec.state;
+    }
+    let f = ((t - p.raw.t) / span).clamp(0.0, 1.0);
+    let (a, b) = (&p.state, &rec.state);
+    if rec.applied != p.applied {
+        let moved = NavState { t, ..*a };
+        let dr = a.v_n * (t - a.t);
+        return moved.corrected(&crate::mech::NavError {
+            dr_n: dr,
+            ..Default::default()
+        });
+    }
+    NavState {
+        t,
+        pos: crate::earth::Geodetic {
+            lat: a.pos.lat + f * (b.pos.lat - a.pos.lat),
+            lon: a.pos.lon + f * crate::attitude::wrap_pi(b.pos.lon - a.pos.lon),
+            h: a.pos.h + f * (b.pos.h - a.pos.h),
+        },
+        v_n: a.v_n.lerp(&b.v_n, f),
+        q_b_n: a.q_b_n.slerp(&b.q_b_n, f),
+    }
+}
+
+impl<const N: usize> Aiding<N> {
+    /// The stationary detector over the window centred on record `i`.
+    pub(super) fn detect_stationary(&mut self, i: usize) -> bool {
+        let t = self.ring[i].raw.t;
+        let half = 0.5 * self.cfg.zupt.window_s;
+        let window = self
+            .ring
+            .iter()
+            .filter(move |r| (r.raw.t - t).abs() <= half)
+            .map(|r| &r.corrected);
+        let stats = window_stats(window, &self.cfg.zupt.detector);
+        self.window_w_mean = stats.w_mean;
+        let min_n = (0.5 * self.cfg.zupt.window_s / self.cfg.imu_dt) as usize;
+        let gnss_ok = self.last_fix.is_none_or(|f| {
+            (t - f.t) > 2.0
+                || f.vel
+                    .is_none_or(|v| v.v_n.xy().norm() <= self.cfg.zupt.max_gnss_speed_mps)
+        });
+        stats.n >= min_n.max(2) && stats.is_stationary(&self.cfg.zupt.detector) && gnss_ok
+    }
+
+    pub(super) fn step_running(
+        &mut self,
+        kf: &mut KfState<N>,
+        i: usize,
+        rec: &EpochRecord,
+        prev: Option<&EpochRecord>,
+    ) {
+        // 1. External measurements up to this epoch, each at its own time.
+        while self.meas.front().is_some_and(|m| m.t() <= rec.raw.t) {
+            let Some(m) = self.meas.pop_front() else {
+                break;
+            };
+            if m.t() < kf.t_p {
+                self.stats.too_old += 1;
+                continue;
+            }
+            kf.propagate_to(m.t(), rec, &self.model, &mut self.prop);
+            let prior = Prior {
+                state: interpolate(prev, rec, m.t()),
+                w_ib_b: rec.corrected.w_ib_b(),
+            };
+            self.fuse_aid(kf, &m, &prior);
+        }
+        // 2. Covariance to this epoch when due.
+        kf.since_prop += 1;
+        let applied_new = rec.applied > kf.last_applied;
+        let zupt_due = self.stationary && rec.raw.t - kf.last_zupt >= self.cfg.zupt.interval_s;
+        let nhc_due = self.cfg.nhc.enabled && rec.raw.t - kf.last_nhc >= self.cfg.nhc.interval_s;
+        if kf.since_prop >= self.cfg.cov_decimation
+            || applied_new
+            || kf.updated
+            || zupt_due
+            || nhc_due
+        {
+            kf.propagate_to(rec.raw.t, rec, &self.model, &mut self.prop);
+        }
+        // 3. Corrections the nominal applied at this epoch.
+        if applied_new {
+            kf.book_applied(rec.applied);
+        }
+        // 4. Constraints generated from the record.
+        let prior = Prior {
+            state: rec.state,
+            w_ib_b: rec.corrected.w_ib_b(),
+        };
+        let speed = (rec.state.v_n + kf.dx.fixed_rows::<3>(VEL)).norm();
+        if zupt_due && self.cfg.zupt.enabled && speed <= self.cfg.zupt.max_speed_mps {
+            let gate = chi2_gate(3, self.cfg.gnss.gate_prob);
+            let out = kf.fuse(&zero_motion::zupt(&prior, self.cfg.zupt.sigma_mps), gate);
+            self.stats.zupt.count(&out);
+            if self.cfg.zupt.zaru {
+                let w = self.window_w_mean;
+                let out = kf.fuse(
+                    &zero_motion::zaru(&prior, &w, self.cfg.zupt.zaru_sigma_rps),
+                    gate,
+                );
+                self.stats.zaru.count(&out);
+            }
+            kf.last_zupt = rec.raw.t;
+        }
+        if nhc_due && !self.stationary && speed >= self.cfg.nhc.min_speed_mps {
+            let gate = chi2_gate(2, self.cfg.gnss.gate_prob);
+            let out = kf.fuse(
+                &nhc::nhc(&prior, &self.cfg.c_b_v, self.cfg.nhc.sigma_mps),
+                gate,
+            );
+            self.stats.nhc.count(&out);
+            kf.last_nhc = rec.raw.t;
+        }
+        // 5. Issue what was learnt, carried to the newest record.
+        if kf.updated {
+            let total = kf.dx + kf.residual;
+            let sent = self.carry_to_newest(i, &total);
+            let (nav, sensors) = split_error(&sent);
+            let id = self.issue(CorrectionKind::Delta { nav, sensors });
+            kf.inflight.push_back(super::kf::Inflight {
+                id,
+                value: total,
+                sent,
+            });
+            kf.dx.fill(0.0);
+            kf.residual.fill(0.0);
+            kf.updated = false;
+        }
+    }
+
+    fn scaled_fix(&self, fix: &GnssFix) -> GnssFix {
+        let g = &self.cfg.gnss;
+        let mut f = *fix;
+        f.sigma_pos_n = (fix.sigma_pos_n * g.sigma_scale).map(|s| s.max(g.min_sigma_pos_m));
+        if let Some(v) = f.vel.as_mut() {
+            v.sigma_v_n = (v.sigma_v_n * g.sigma_scale).map(|s| s.max(g.min_sigma_vel_mps));
+        }
+        f
+    }
+
+    fn fuse_aid(&mut self, kf: &mut KfState<N>, m: &Aid, prior: &Prior) {
+        match m {
+            Aid::Gnss(raw) => {
+                let fix = self.scaled_fix(raw);
+                let gate = chi2_gate(3, self.cfg.gnss.gate_prob);
+                let lever = self.cfg.gnss.lever_arm_b;
+                if self.cfg.gnss.position {
+                    let inn = gnss::position::<N>(prior, &fix, &lever);
+                    let mut out = kf.fuse(&inn, gate);
+                    if matches!(out, UpdateOutcome::Rejected { .. }) {
+                        kf.gnss_rejects_in_row += 1;
+                        if kf.gnss_rejects_in_row >= self.cfg.gnss.reacquire_after {
+                            self.inflate_for(kf, &inn, fix.t);
+                            out = kf.fuse(&inn, f64::INFINITY);
+                            self.stats.reacquisitions += 1;
+                        }
+                    }
+                    if let UpdateOutcome::Accepted { .. } = out {
+                        kf.gnss_rejects_in_row = 0;
+                        kf.last_gnss_accept = fix.t;
+                    }
+                    self.stats.gnss_pos.count(&out);
+                }
+                if self.cfg.gnss.velocity {
+                    if let Some(inn) = gnss::velocity::<N>(prior, &fix, &lever) {
+                        let out = kf.fuse(&inn, gate);
+                        self.stats.gnss_vel.count(&out);
+                    }
+                }
+                self.last_fix = Some(*raw);
+            }
+            Aid::Altitude { h_m, sigma_m, .. } => {
+                let inn = altitude::altitude::<N>(prior, *h_m, *sigma_m);
+                let out = kf.fuse(&inn, chi2_gate(1, self.cfg.scalar_gate_prob));
+                self.stats.altitude.count(&out);
+            }
+            Aid::Heading {
+                yaw_rad, sigma_rad, ..
+            } => {
+                let inn = heading::heading::<N>(prior, *yaw_rad, *sigma_rad);
+                let out = kf.fuse(&inn, chi2_gate(1, self.cfg.scalar_gate_prob));
+                self.stats.heading.count(&out);
+            }
+        }
+    }
+
+    /// Inflates the position (and velocity) covariance so that a position innovation that the
+    /// gate keeps rejecting becomes acceptable: `P_pos += diag(r^2)` and
+    /// `P_vel += diag((r / t_coast)^2)`, with `r` the residual and `t_coast` the time since the
+    /// last accepted fix (at least 1 s).
+    fn inflate_for(
+        &self,
+        kf: &mut KfState<N>,
+        inn: &crate::filter::update::Innovation<3, N>,
+        t: f64,
+    ) {
+        let r = kf.residual_of(inn);
+        let coast = (t - kf.last_gnss_accept).clamp(1.0, 1e6);
+        let mut add = SMatrix::<f64, N, N>::zeros();
+        for k in 0..3 {
+            add[(POS + k, POS + k)] = r[k] * r[k];
+            add[(VEL + k, VEL + k)] = (r[k] / coast).powi(2);
+        }
+        kf.p += add;
+        kf.gnss_rejects_in_row = 0;
+    }
+}

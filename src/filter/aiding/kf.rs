@@ -1,0 +1,128 @@
+//! The running Kalman filter's state and its elementary operations.
+
+use std::collections::VecDeque;
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::errstate::{CovPropagator, ErrorModel, Linearization};
+use crate::filter::records::EpochRecord;
+use crate::filter::update::{Innovation, UpdateOutcome, kalman_update};
+
+/// A correction sent to the nominal navigator and not yet seen applied.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Inflight<const N: usize> {
+    pub id: u64,
+    /// Its value propagated to the filter time.
+    pub value: SVector<f64, N>,
+    /// The value sent (valid at the epoch it is applied).
+    pub sent: SVector<f64, N>,
+}
+
+/// The Kalman filter proper: covariance, error estimate and correction bookkeeping.
+#[derive(Debug, Clone)]
+pub(super) struct KfState<const N: usize> {
+    pub p: SMatrix<f64, N, N>,
+    /// Error estimate not yet issued (truth minus nominal-with-pending).
+    pub dx: SVector<f64, N>,
+    /// Applied corrections' value minus what was sent, not yet issued.
+    pub residual: SVector<f64, N>,
+    pub inflight: VecDeque<Inflight<N>>,
+    /// Time of `p`, `dx`, `residual` and `inflight`.
+    pub t_p: f64,
+    /// Records since the last covariance propagation.
+    pub since_prop: usize,
+    /// Last correction id seen applied in a record.
+    pub last_applied: u64,
+    pub last_gnss_accept: f64,
+    pub gnss_rejects_in_row: u32,
+    pub last_zupt: f64,
+    pub last_nhc: f64,
+    /// An update happened since the last correction was issued.
+    pub updated: bool,
+}
+
+/// The linearisation point of a record: its nominal state and corrected IMU output.
+pub(super) fn linearization(r: &EpochRecord) -> Linearization {
+    Linearization::new(&r.state, r.corrected.f_b(), r.corrected.w_ib_b())
+}
+
+impl<const N: usize> KfState<N> {
+    pub fn new(p0: SMatrix<f64, N, N>, t: f64, applied: u64) -> Self {
+        Self {
+            p: p0,
+            dx: SVector::zeros(),
+            residual: SVector::zeros(),
+            inflight: VecDeque::with_capacity(64),
+            t_p: t,
+            since_prop: 0,
+            last_applied: applied,
+            last_gnss_accept: f64::NEG_INFINITY,
+            gnss_rejects_in_row: 0,
+            last_zupt: f64::NEG_INFINITY,
+            last_nhc: f64::NEG_INFINITY,
+            updated: false,
+        }
+    }
+
+    /// Corrections known to the filter but not (yet) in the nominal state.
+    pub fn pending(&self) -> SVector<f64, N> {
+        self.inflight
+            .iter()
+            .fold(self.residual, |acc, c| acc + c.value)
+    }
+
+    /// Propagates the covariance and every carried vector from `t_p` to `t`, linearised at `lin`.
+    pub fn propagate_to(
+        &mut self,
+        t: f64,
+        lin: &EpochRecord,
+        model: &ErrorModel<N>,
+        prop: &mut CovPropagator<N>,
+    ) {
+        let dt = t - self.t_p;
+        if dt <= 0.0 {
+            return;
+        }
+        let l = linearization(lin);
+        let f = model.f(&l);
+        let qc = model.qc(&l);
+        prop.propagate(&mut self.p, &f, &qc, dt);
+        let phi = prop.phi();
+        self.dx = phi * self.dx;
+        self.residual = phi * self.residual;
+        for c in self.inflight.iter_mut() {
+            c.value = phi * c.value;
+        }
+        self.t_p = t;
+        self.since_prop = 0;
+    }
+
+    /// A measurement update against the nominal-with-pending estimate.
+    pub fn fuse<const M: usize>(&mut self, inn: &Innovation<M, N>, gate: f64) -> UpdateOutcome {
+        let pend = self.pending();
+        let mut work = self.dx + pend;
+        let out = kalman_update(&mut self.p, &mut work, inn, gate);
+        if let UpdateOutcome::Accepted { .. } = out {
+            self.dx = work - pend;
+            self.updated = true;
+        }
+        out
+    }
+
+    /// The part of `inn.y` not explained by the current estimate (for covariance inflation).
+    pub fn residual_of<const M: usize>(&self, inn: &Innovation<M, N>) -> SVector<f64, M> {
+        inn.y - inn.h * (self.dx + self.pending())
+    }
+
+    /// Moves corrections applied up to id `applied` from in-flight to the residual.
+    pub fn book_applied(&mut self, applied: u64) {
+        while let Some(c) = self.inflight.front() {
+            if c.id > applied {
+                break;
+            }
+            self.residual += c.value - c.sent;
+            self.inflight.pop_front();
+        }
+        self.last_applied = applied;
+    }
+}

@@ -1,0 +1,418 @@
+//! The aiding filter: the delayed-fusion error-state Kalman filter (the aiding thread's work).
+//!
+//! It consumes the nominal navigator's [`EpochRecord`]s and the external [`Aid`]s, and produces
+//! [`Correction`]s for the nominal navigator and, optionally, one [`FilteredEpoch`] per IMU epoch.
+//!
+//! **Delayed fusion.** The filter runs `horizon_s` behind the newest record (the pattern of PX4's
+//! EKF2). A measurement stamped `t_m` that arrives late but within the horizon is fused at
+//! `t_m`, against the nominal state recorded for `t_m` (interpolated between the two records
+//! around it, with the covariance propagated exactly to `t_m`); one older than the horizon on
+//! arrival is rejected and counted. The error estimate `dx(t_m)` is then carried to the newest
+//! record with the transition matrices of the records in between, and issued as a correction
+//! that takes effect `apply_delay_s` later. The nominal applies it at exactly that epoch, in the
+//! daemon and in the replay alike, so the two agree whenever corrections arrive in time.
+//!
+//! **Bookkeeping.** Until a correction shows up as applied in a record, the filter carries it
+//! along (propagated by the same transition matrices as the covariance): the nominal's error is
+//! `dx + in-flight + residual`, where the residual is the difference between a correction's
+//! value at the epoch it was applied and the value sent (the part carried over `apply_delay_s`
+//! with the extrapolated transition matrix). The residual is issued with the next correction.
+
+mod align;
+mod internal;
+mod kf;
+
+use std::collections::VecDeque;
+
+use nalgebra::{SMatrix, SVector};
+
+use super::config::AidingConfig;
+use super::records::{Correction, CorrectionKind, EpochRecord};
+use super::sensors::SensorEstimates;
+use crate::errstate::{CovPropagator, ErrorModel};
+use crate::measurements::Aid;
+use crate::mech::NavState;
+use align::Phase;
+use kf::KfState;
+
+/// Accepted and rejected counts of one measurement type, with the running NIS sum.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct UpdateCounts {
+    /// Measurements applied.
+    pub accepted: u64,
+    /// Measurements rejected by the NIS gate.
+    pub rejected: u64,
+    /// Sum of the NIS of the accepted measurements.
+    pub nis_sum: f64,
+}
+
+impl UpdateCounts {
+    fn count(&mut self, outcome: &crate::filter::update::UpdateOutcome) {
+        use crate::filter::update::UpdateOutcome::*;
+        match outcome {
+            Accepted { nis } => {
+                self.accepted += 1;
+                self.nis_sum += nis;
+            }
+            Rejected { .. } => self.rejected += 1,
+            Invalid => self.rejected += 1,
+        }
+    }
+
+    /// Mean NIS of the accepted measurements.
+    pub fn mean_nis(&self) -> f64 {
+        if self.accepted == 0 {
+            f64::NAN
+        } else {
+            self.nis_sum / self.accepted as f64
+        }
+    }
+}
+
+/// Counters of the aiding filter.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AidingStats {
+    /// GNSS positions.
+    pub gnss_pos: UpdateCounts,
+    /// GNSS velocities.
+    pub gnss_vel: UpdateCounts,
+    /// Zero-velocity updates.
+    pub zupt: UpdateCounts,
+    /// Zero-rate updates.
+    pub zaru: UpdateCounts,
+    /// Non-holonomic constraints.
+    pub nhc: UpdateCounts,
+    /// Altitude updates.
+    pub altitude: UpdateCounts,
+    /// Heading updates.
+    pub heading: UpdateCounts,
+    /// Measurements that arrived older than the horizon, or during a reset.
+    pub too_old: u64,
+    /// Measurements with unusable numbers.
+    pub invalid: u64,
+    /// Covariance inflations to re-acquire GNSS after consecutive rejections.
+    pub reacquisitions: u64,
+    /// Resets issued (initialisation, heading acquisition).
+    pub resets: u64,
+    /// Corrections issued.
+    pub corrections: u64,
+    /// Records dropped because the record window was full.
+    pub records_dropped: u64,
+}
+
+impl AidingStats {
+    /// Every measurement rejected, for any reason.
+    pub fn rejected_total(&self) -> u64 {
+        self.gnss_pos.rejected
+            + self.gnss_vel.rejected
+            + self.zupt.rejected
+            + self.zaru.rejected
+            + self.nhc.rejected
+            + self.altitude.rejected
+            + self.heading.rejected
+            + self.too_old
+            + self.invalid
+    }
+}
+
+/// Where the filter is in its life.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PhaseKind {
+    /// Collecting stationary IMU data (or waiting for a position) to start.
+    Levelling,
+    /// Levelled and moving, waiting for the GNSS course to give the heading.
+    AwaitingHeading,
+    /// A reset was issued; waiting for the nominal to apply it.
+    Resetting,
+    /// The Kalman filter is running.
+    Running,
+}
+
+/// Status of the solution at an epoch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Status {
+    /// Phase.
+    pub phase: PhaseKind,
+    /// A GNSS position was accepted within the last 2 s.
+    pub aided: bool,
+    /// Time since the last accepted GNSS position (s; infinite before the first).
+    pub coasting_s: f64,
+    /// The stationary detector reports rest.
+    pub stationary: bool,
+    /// Total rejected measurements so far.
+    pub rejected_total: u64,
+}
+
+/// The filter's best estimate at one (delayed) epoch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilteredEpoch {
+    /// Epoch time (s).
+    pub t: f64,
+    /// Estimated state (nominal plus every known correction).
+    pub state: NavState,
+    /// Estimated sensor errors.
+    pub sensors: SensorEstimates,
+    /// Covariance of the position, velocity and attitude errors (NED; m, m/s, rad).
+    pub p_nav: SMatrix<f64, 9, 9>,
+    /// One-sigma of the sensor-error states: accelerometer bias, gyro bias, accelerometer and
+    /// gyro scale factors (zero when not estimated).
+    pub sigma_sensors: [f64; 12],
+    /// Status.
+    pub status: Status,
+}
+
+/// The aiding filter with `N` error states (15 or 21).
+#[derive(Debug)]
+pub struct Aiding<const N: usize> {
+    cfg: AidingConfig,
+    model: ErrorModel<N>,
+    prop: CovPropagator<N>,
+    carry: CovPropagator<N>,
+    /// Records not yet processed, preceded by up to `keep_back` processed ones.
+    ring: VecDeque<EpochRecord>,
+    processed: usize,
+    keep_back: usize,
+    capacity: usize,
+    meas: VecDeque<Aid>,
+    phase: Phase<N>,
+    next_id: u64,
+    corrections: Vec<Correction>,
+    epochs: Option<Vec<FilteredEpoch>>,
+    stats: AidingStats,
+    last_fix: Option<crate::gnss::GnssFix>,
+    stationary: bool,
+    /// Mean corrected rate over the last detector window (for ZARU).
+    window_w_mean: nalgebra::Vector3<f64>,
+}
+
+impl<const N: usize> Aiding<N> {
+    /// A filter with `cfg`; `keep_epochs` makes it produce [`FilteredEpoch`]s (replay).
+    pub fn new(cfg: AidingConfig, keep_epochs: bool) -> Self {
+        let rate = 1.0 / cfg.imu_dt;
+        let keep_back = (0.5 * cfg.zupt.window_s * rate).ceil() as usize + 2;
+        let capacity =
+            ((cfg.horizon_s + cfg.apply_delay_s + 1.0) * rate).ceil() as usize + keep_back;
+        Self {
+            cfg,
+            model: ErrorModel::new(cfg.imu),
+            prop: CovPropagator::new(),
+            carry: CovPropagator::new(),
+            ring: VecDeque::with_capacity(capacity),
+            processed: 0,
+            keep_back,
+            capacity,
+            meas: VecDeque::with_capacity(64),
+            phase: Phase::start(&cfg),
+            next_id: 1,
+            corrections: Vec::with_capacity(8),
+            epochs: keep_epochs.then(|| Vec::with_capacity(256)),
+            stats: AidingStats::default(),
+            last_fix: None,
+            stationary: false,
+            window_w_mean: nalgebra::Vector3::zeros(),
+        }
+    }
+
+    /// Counters.
+    pub fn stats(&self) -> AidingStats {
+        self.stats
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> PhaseKind {
+        self.phase.kind()
+    }
+
+    /// Takes the corrections issued since the last call (for the nominal navigator).
+    pub fn drain_corrections(&mut self) -> std::vec::Drain<'_, Correction> {
+        self.corrections.drain(..)
+    }
+
+    /// Takes the filtered epochs produced since the last call.
+    pub fn drain_epochs(&mut self) -> Vec<FilteredEpoch> {
+        self.epochs.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    /// Adds an epoch record from the nominal navigator.
+    pub fn push_record(&mut self, rec: EpochRecord) {
+        if self.ring.len() >= self.capacity {
+            // Never expected (the window covers the horizon); losing the oldest processed
+            // record is harmless, an unprocessed one is counted.
+            if self.processed == 0 {
+                self.stats.records_dropped += 1;
+            } else {
+                self.processed -= 1;
+            }
+            self.ring.pop_front();
+        }
+        self.ring.push_back(rec);
+    }
+
+    /// Adds an external measurement; it is rejected at once if invalid or older than the
+    /// horizon.
+    pub fn push_aid(&mut self, aid: Aid) {
+        if !aid.is_valid() {
+            self.stats.invalid += 1;
+            return;
+        }
+        let t_f = self.filter_time();
+        if aid.t() <= t_f {
+            self.stats.too_old += 1;
+            return;
+        }
+        let at = self.meas.partition_point(|m| m.t() <= aid.t());
+        if self.meas.len() >= 256 {
+            self.stats.too_old += 1;
+            return;
+        }
+        self.meas.insert(at, aid);
+    }
+
+    /// Time up to which the filter has processed records.
+    pub fn filter_time(&self) -> f64 {
+        if self.processed == 0 {
+            f64::NEG_INFINITY
+        } else {
+            self.ring[self.processed - 1].raw.t
+        }
+    }
+
+    /// Processes every record that is at least `horizon_s` older than the newest one.
+    pub fn run(&mut self) {
+        let Some(newest) = self.ring.back().map(|r| r.raw.t) else {
+            return;
+        };
+        self.advance_until(newest - self.cfg.horizon_s);
+    }
+
+    /// Processes every remaining record (end of a replay).
+    pub fn finish(&mut self) {
+        self.advance_until(f64::INFINITY);
+    }
+
+    fn advance_until(&mut self, t_target: f64) {
+        while self.processed < self.ring.len() && self.ring[self.processed].raw.t <= t_target {
+            let i = self.processed;
+            self.process(i);
+            self.processed += 1;
+            while self.processed > self.keep_back {
+                self.ring.pop_front();
+                self.processed -= 1;
+            }
+        }
+    }
+
+    fn process(&mut self, i: usize) {
+        let rec = self.ring[i];
+        let prev = if i > 0 { Some(self.ring[i - 1]) } else { None };
+        self.stationary = self.detect_stationary(i);
+        match std::mem::replace(&mut self.phase, Phase::Placeholder) {
+            Phase::Running(mut kf) => {
+                self.step_running(&mut kf, i, &rec, prev.as_ref());
+                self.phase = Phase::Running(kf);
+            }
+            other => {
+                self.phase = other;
+                self.step_aligning(i);
+            }
+        }
+        self.emit_epoch(&rec);
+    }
+
+    fn next_correction_id(&mut self) -> u64 {
+        let id = self.next_id;
+        self.next_id += 1;
+        id
+    }
+
+    fn issue(&mut self, kind: CorrectionKind) -> u64 {
+        let id = self.next_correction_id();
+        let newest = self.ring.back().map_or(0.0, |r| r.raw.t);
+        self.corrections.push(Correction {
+            id,
+            apply_at: newest + self.cfg.apply_delay_s,
+            kind,
+        });
+        if matches!(kind, CorrectionKind::Reset { .. }) {
+            self.stats.resets += 1;
+        } else {
+            self.stats.corrections += 1;
+        }
+        id
+    }
+
+    /// Carries an error vector valid at record `i` to the newest record, with the transition
+    /// matrices of the records in between.
+    fn carry_to_newest(&mut self, i: usize, v: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut out = *v;
+        for k in i + 1..self.ring.len() {
+            let r = self.ring[k];
+            let f = self.model.f(&kf::linearization(&r));
+            self.carry.transition(&f, r.raw.dt);
+            out = self.carry.phi() * out;
+        }
+        out
+    }
+
+    fn emit_epoch(&mut self, rec: &EpochRecord) {
+        let status = self.status(rec.raw.t);
+        let Some(epochs) = self.epochs.as_mut() else {
+            return;
+        };
+        let epoch = match &self.phase {
+            Phase::Running(kf) => kf.epoch(rec, status),
+            _ => FilteredEpoch {
+                t: rec.raw.t,
+                state: rec.state,
+                sensors: rec.sensors,
+                p_nav: SMatrix::from_diagonal_element(f64::NAN),
+                sigma_sensors: [f64::NAN; 12],
+                status,
+            },
+        };
+        if rec.nav_valid {
+            epochs.push(epoch);
+        }
+    }
+
+    fn status(&self, t: f64) -> Status {
+        let (aided, coasting_s) = match &self.phase {
+            Phase::Running(kf) => {
+                let c = t - kf.last_gnss_accept;
+                (c <= 2.0, c)
+            }
+            _ => (false, f64::INFINITY),
+        };
+        Status {
+            phase: self.phase.kind(),
+            aided,
+            coasting_s,
+            stationary: self.stationary,
+            rejected_total: self.stats.rejected_total(),
+        }
+    }
+}
+
+impl<const N: usize> KfState<N> {
+    fn epoch(&self, rec: &EpochRecord, status: Status) -> FilteredEpoch {
+        let total = self.dx + self.pending();
+        let (nav, sensors) = super::records::split_error(&total);
+        let mut est = rec.sensors;
+        est.b_a += sensors.b_a;
+        est.b_g += sensors.b_g;
+        est.s_a += sensors.s_a;
+        est.s_g += sensors.s_g;
+        let mut sigma_sensors = [0.0; 12];
+        for (k, s) in sigma_sensors.iter_mut().enumerate().take(N - 9) {
+            *s = self.p[(9 + k, 9 + k)].max(0.0).sqrt();
+        }
+        FilteredEpoch {
+            t: rec.raw.t,
+            state: rec.state.corrected(&nav),
+            sensors: est,
+            p_nav: self.p.fixed_view::<9, 9>(0, 0).into(),
+            sigma_sensors,
+            status,
+        }
+    }
+}

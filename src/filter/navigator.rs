@@ -1,0 +1,147 @@
+//! The aided navigator in lock-step: the nominal navigator and the aiding filter in one thread,
+//! as `navd-replay` and the tests run them. The daemon runs the same two halves in two threads.
+
+use super::aiding::{Aiding, AidingStats, FilteredEpoch, PhaseKind};
+use super::config::AidingConfig;
+use super::nominal::{Nominal, NominalConfig, NominalStats};
+use super::records::EpochRecord;
+use crate::imu::ImuIncrement;
+use crate::measurements::Aid;
+
+/// The aiding filter with its state count chosen at run time.
+#[derive(Debug)]
+pub enum AnyAiding {
+    /// 15 states (biases).
+    S15(Box<Aiding<15>>),
+    /// 21 states (biases and scale factors).
+    S21(Box<Aiding<21>>),
+}
+
+macro_rules! each {
+    ($s:expr, $a:ident => $e:expr) => {
+        match $s {
+            AnyAiding::S15($a) => $e,
+            AnyAiding::S21($a) => $e,
+        }
+    };
+}
+
+impl AnyAiding {
+    /// A filter with `states` (15 or 21; anything else gives 15).
+    pub fn new(cfg: AidingConfig, states: usize, keep_epochs: bool) -> Self {
+        if states == 21 {
+            Self::S21(Box::new(Aiding::new(cfg, keep_epochs)))
+        } else {
+            Self::S15(Box::new(Aiding::new(cfg, keep_epochs)))
+        }
+    }
+
+    /// See [`Aiding::push_record`].
+    pub fn push_record(&mut self, rec: EpochRecord) {
+        each!(self, a => a.push_record(rec))
+    }
+
+    /// See [`Aiding::push_aid`].
+    pub fn push_aid(&mut self, aid: Aid) {
+        each!(self, a => a.push_aid(aid))
+    }
+
+    /// See [`Aiding::run`].
+    pub fn run(&mut self) {
+        each!(self, a => a.run())
+    }
+
+    /// See [`Aiding::finish`].
+    pub fn finish(&mut self) {
+        each!(self, a => a.finish())
+    }
+
+    /// See [`Aiding::drain_epochs`].
+    pub fn drain_epochs(&mut self) -> Vec<FilteredEpoch> {
+        each!(self, a => a.drain_epochs())
+    }
+
+    /// See [`Aiding::stats`].
+    pub fn stats(&self) -> AidingStats {
+        each!(self, a => a.stats())
+    }
+
+    /// See [`Aiding::phase`].
+    pub fn phase(&self) -> PhaseKind {
+        each!(self, a => a.phase())
+    }
+
+    /// Moves the issued corrections to `nominal`.
+    pub fn forward_corrections(&mut self, nominal: &mut Nominal) {
+        each!(self, a => for c in a.drain_corrections() { nominal.push_correction(c) })
+    }
+}
+
+/// Nominal navigator and aiding filter in lock-step.
+#[derive(Debug)]
+pub struct AidedNavigator {
+    nominal: Nominal,
+    aiding: AnyAiding,
+}
+
+impl AidedNavigator {
+    /// A navigator with `states` error states; `keep_epochs` keeps the filtered epochs.
+    pub fn new(
+        cfg: AidingConfig,
+        states: usize,
+        nominal: NominalConfig,
+        keep_epochs: bool,
+    ) -> Self {
+        Self {
+            nominal: Nominal::new(nominal),
+            aiding: AnyAiding::new(cfg, states, keep_epochs),
+        }
+    }
+
+    /// Hands a measurement to the filter; call it before the first IMU epoch at or after the
+    /// measurement's arrival time.
+    pub fn push_aid(&mut self, aid: Aid) {
+        self.aiding.push_aid(aid);
+    }
+
+    /// One raw IMU increment: the nominal step, then the filter up to its horizon, then the
+    /// corrections back to the nominal (to take effect at their epochs).
+    pub fn step(&mut self, raw: &ImuIncrement) -> EpochRecord {
+        let rec = self.nominal.step(raw);
+        self.aiding.push_record(rec);
+        self.aiding.run();
+        self.aiding.forward_corrections(&mut self.nominal);
+        rec
+    }
+
+    /// Processes the records still inside the horizon (end of input).
+    pub fn finish(&mut self) {
+        self.aiding.finish();
+        self.aiding.forward_corrections(&mut self.nominal);
+    }
+
+    /// Filtered epochs produced since the last call (when kept).
+    pub fn drain_epochs(&mut self) -> Vec<FilteredEpoch> {
+        self.aiding.drain_epochs()
+    }
+
+    /// Filter counters.
+    pub fn stats(&self) -> AidingStats {
+        self.aiding.stats()
+    }
+
+    /// Nominal counters.
+    pub fn nominal_stats(&self) -> NominalStats {
+        self.nominal.stats()
+    }
+
+    /// Filter phase.
+    pub fn phase(&self) -> PhaseKind {
+        self.aiding.phase()
+    }
+
+    /// The nominal navigator (the real-time solution).
+    pub fn nominal(&self) -> &Nominal {
+        &self.nominal
+    }
+}
