@@ -1,0 +1,149 @@
+//! `navd-replay`: replays an IMU file through the navigation (free-inertial for now) and writes
+//! the navigation solution at every IMU epoch.
+//!
+//! ```text
+//! navd-replay --config FILE --imu FILE [--imu-format auto|csv|kfgins] --out FILE
+//!             [--out-format csv|kfgins] [--single-thread] [-v|-q]
+//! ```
+//! Logs and the final summary go to stderr.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::{Parser, ValueEnum};
+use navd::config::ReplayConfig;
+use navd::formats::{ImuFormatChoice, ImuReader, NavFormat, NavWriter, NonFinitePolicy};
+use navd::replay::{FreeInertial, InputEvent, Replay, ReplayOptions, Threaded};
+use tracing::info;
+
+/// IMU input format.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ImuFormatArg {
+    /// Detect from the first line.
+    Auto,
+    /// navd CSV (imu.csv rates or imu_increments.csv, told apart by the header).
+    Csv,
+    /// KF-GINS IMU text (t dtheta_xyz dv_xyz, whitespace separated).
+    Kfgins,
+}
+
+/// Output format.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum OutFormatArg {
+    /// Nav CSV with the truth.csv columns.
+    Csv,
+    /// KF-GINS nav text: week sow lat lon h vn ve vd roll pitch yaw.
+    Kfgins,
+}
+
+/// Replays an IMU file through the strapdown navigation and writes the solution at every epoch.
+#[derive(Debug, Parser)]
+#[command(name = "navd-replay", version)]
+struct Args {
+    /// Replay configuration (TOML: [init], [mechanization]).
+    #[arg(long)]
+    config: PathBuf,
+    /// IMU input file.
+    #[arg(long)]
+    imu: PathBuf,
+    /// IMU input format.
+    #[arg(long, value_enum, default_value_t = ImuFormatArg::Auto)]
+    imu_format: ImuFormatArg,
+    /// Navigation output file.
+    #[arg(long)]
+    out: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutFormatArg::Csv)]
+    out_format: OutFormatArg,
+    /// Read and parse the IMU file on the navigation thread instead of a reader thread.
+    #[arg(long)]
+    single_thread: bool,
+    /// More log output (debug level; every rejected sample).
+    #[arg(short, long)]
+    verbose: bool,
+    /// Less log output (warnings and errors only).
+    #[arg(short, long, conflicts_with = "verbose")]
+    quiet: bool,
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let level = if args.verbose {
+        tracing::Level::DEBUG
+    } else if args.quiet {
+        tracing::Level::WARN
+    } else {
+        tracing::Level::INFO
+    };
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_max_level(level)
+        .with_target(false)
+        .init();
+    if let Err(e) = run(&args) {
+        tracing::error!("{e:#}");
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+fn run(args: &Args) -> Result<()> {
+    let started = Instant::now();
+    let cfg = ReplayConfig::load(&args.config)?;
+    let init = cfg.init.nav_state();
+    let choice = match args.imu_format {
+        ImuFormatArg::Auto => ImuFormatChoice::Auto,
+        ImuFormatArg::Csv => ImuFormatChoice::Csv,
+        ImuFormatArg::Kfgins => ImuFormatChoice::KfGins,
+    };
+    // Non-finite values pass to the sample validation, which rejects and counts them.
+    let reader = ImuReader::open(&args.imu, choice, NonFinitePolicy::Pass)?;
+    let out_format = match args.out_format {
+        OutFormatArg::Csv => NavFormat::Csv,
+        OutFormatArg::Kfgins => NavFormat::KfGins,
+    };
+    let writer = NavWriter::create(&args.out, out_format)?;
+    info!(
+        imu = %args.imu.display(),
+        format = ?reader.format(),
+        mechanization = ?cfg.mechanization.frame,
+        t_s = init.t,
+        out = %args.out.display(),
+        "free-inertial replay"
+    );
+    let opts = ReplayOptions {
+        source_name: args.imu.display().to_string(),
+        ..ReplayOptions::default()
+    };
+    let nav = FreeInertial::new(cfg.mechanization.frame, &init);
+    let mut replay = Replay::new(nav, writer, opts);
+    let events = reader.map(|r| r.map(InputEvent::from));
+    let summary = if args.single_thread {
+        replay.run(events)?
+    } else {
+        replay.run(Threaded::spawn(events)?)?
+    };
+    let wall = started.elapsed().as_secs_f64();
+    let r = summary.rejects;
+    info!(
+        epochs = summary.epochs,
+        skipped_before_start = summary.skipped_before_start,
+        last_t_s = summary.last_t,
+        "replay done"
+    );
+    info!(
+        total = r.total(),
+        non_finite = r.non_finite,
+        time_not_increasing = r.time_not_increasing,
+        gap_too_long = r.gap_too_long,
+        out_of_range = r.out_of_range,
+        "rejected IMU samples"
+    );
+    info!(
+        wall_s = format!("{wall:.3}"),
+        epochs_per_s = format!("{:.0}", summary.epochs as f64 / wall),
+        "throughput"
+    );
+    Ok(())
+}
