@@ -7,6 +7,7 @@
 //! ```
 //! Logs and the final summary go to stderr.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -41,7 +42,7 @@ enum OutFormatArg {
 #[derive(Debug, Parser)]
 #[command(name = "navd-replay", version)]
 struct Args {
-    /// Replay configuration (TOML: [init], [mechanization]).
+    /// Replay configuration (TOML with `[init]` and `[mechanization]` sections).
     #[arg(long)]
     config: PathBuf,
     /// IMU input file.
@@ -78,6 +79,7 @@ fn main() -> Result<()> {
     };
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_max_level(level)
         .with_target(false)
         .init();

@@ -15,7 +15,8 @@
 //!
 //! # Start
 //! The navigator's initial solution is at `t_s` (the config's `[init]`). Let a sample be *at*
-//! `t_s` when `|t - t_s| <=` [`START_TOLERANCE_S`].
+//! `t_s` when `|t - t_s| <=` [`START_TOLERANCE_S`]; the first interval always starts at `t_s`
+//! exactly (the navigator's time), whatever the rounding of that sample's time stamp.
 //! - Records with `t <= t_s + START_TOLERANCE_S` are skipped (counted in
 //!   [`ReplaySummary::skipped_before_start`], not validated): they describe the time before
 //!   the start.
@@ -341,7 +342,9 @@ impl<N: Navigator, S: NavSink> Replay<N, S> {
             }
             SampleKind::Rates => match before.filter(|b| at_start(b)) {
                 Some(b) => {
-                    self.builder.push(&b.sample).map_err(|reason| {
+                    // Taken to be at t_s exactly, like the increments' origin.
+                    let at_t_s = ImuSample { t: t_s, ..b.sample };
+                    self.builder.push(&at_t_s).map_err(|reason| {
                         ReplayError::StartSampleRejected {
                             file: file(),
                             line: b.line,

@@ -29,10 +29,9 @@ fn write_inputs(dir: &Path) -> common::AtRest {
         w.write(&s).unwrap();
     }
     w.flush().unwrap();
-    let cfg = format!(
-        "[init]\nt_s = 0.0\nlat_deg = 45.0\nlon_deg = 7.0\nh_m = 300.0\nv_n_mps = [0.0, 0.0, 0.0]\n\
-         roll_deg = 1.0\npitch_deg = -2.0\nyaw_deg = 30.0\n[mechanization]\nframe = \"ned\"\n"
-    );
+    let cfg = "[init]\nt_s = 0.0\nlat_deg = 45.0\nlon_deg = 7.0\nh_m = 300.0\n\
+               v_n_mps = [0.0, 0.0, 0.0]\nroll_deg = 1.0\npitch_deg = -2.0\nyaw_deg = 30.0\n\
+               [mechanization]\nframe = \"ned\"\n";
     std::fs::write(dir.join("replay.toml"), cfg).unwrap();
     rest
 }
