@@ -35,7 +35,9 @@ mod tests {
         assert!((B - 6_356_752.314_2).abs() < 1e-4);
         assert!((E2 - 6.694_379_990_14e-3).abs() < 1e-14);
         assert!((EP2 - 6.739_496_742_28e-3).abs() < 1e-14);
-        assert!((SOMIGLIANA_K - 1.931_852_652_41e-3).abs() < 1e-13);
+        // k is derived from gamma_e and gamma_p, published to 1e-10 m/s^2: their rounding
+        // (5e-11 / 9.8 relative each) leaves up to 1e-11 in k.
+        assert!((SOMIGLIANA_K - 1.931_852_652_41e-3).abs() < 1.1e-11);
         assert!((M - 3.449_786_506_84e-3).abs() < 1e-13);
     }
 }
