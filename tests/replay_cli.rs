@@ -82,7 +82,8 @@ fn kfgins_output_has_eleven_columns_and_parses_back_like_the_csv_output() {
         &p(d, "imu"),
         "--out",
         &p(d, "nav.csv"),
-        "--single-thread",
+        "--threads",
+        "1",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv: Vec<NavRecord> = NavReader::open(d.join("nav.csv"), None)

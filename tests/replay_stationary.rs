@@ -12,7 +12,7 @@ use navd::formats::{
     NonFinitePolicy,
 };
 use navd::mech::MechKind;
-use navd::replay::{FreeInertial, InputEvent, Replay, ReplayOptions, Threaded};
+use navd::replay::{FreeInertial, InputEvent, Replay, ReplayOptions, Threaded, ThreadedSink};
 
 const DT: f64 = 0.005;
 const ROWS: u64 = 720_000; // one hour
@@ -40,24 +40,22 @@ fn replay_and_measure(
     out: &Path,
     r: &AtRest,
     kind: MechKind,
-    threaded: bool,
+    threads: u8,
 ) -> (f64, f64) {
     let reader = ImuReader::open(imu, ImuFormatChoice::Auto, NonFinitePolicy::Pass).unwrap();
     let writer = NavWriter::create(out, NavFormat::Csv).unwrap();
-    let mut replay = Replay::new(
-        FreeInertial::new(kind, &r.state(r.t0)),
-        writer,
-        ReplayOptions::default(),
-    );
+    let nav = FreeInertial::new(kind, &r.state(r.t0));
     let events = reader.map(|x| x.map(InputEvent::from));
-    let summary = if threaded {
-        replay.run(Threaded::spawn(events).unwrap()).unwrap()
-    } else {
-        replay.run(events).unwrap()
-    };
+    let opts = ReplayOptions::default();
+    let summary = match threads {
+        1 => Replay::new(nav, writer, opts).run(events),
+        2 => Replay::new(nav, writer, opts).run(Threaded::spawn(events).unwrap()),
+        _ => Replay::new(nav, ThreadedSink::spawn(writer).unwrap(), opts)
+            .run(Threaded::spawn(events).unwrap()),
+    }
+    .unwrap();
     assert_eq!(summary.epochs, ROWS);
     assert_eq!(summary.rejects.total(), 0);
-    drop(replay);
 
     let rows: Vec<NavRecord> = NavReader::open(out, Some(NavFormat::Csv))
         .unwrap()
@@ -80,12 +78,12 @@ fn replay_and_measure(
     (horiz, vert)
 }
 
-fn check(format: ImuFormat, kind: MechKind, t0: f64, threaded: bool) {
+fn check(format: ImuFormat, kind: MechKind, t0: f64, threads: u8) {
     let dir = tempfile::tempdir().unwrap();
     let r = rest(t0);
     let imu = dir.path().join("imu");
     write_imu(&imu, &r, format);
-    let (h, v) = replay_and_measure(&imu, &dir.path().join("nav.csv"), &r, kind, threaded);
+    let (h, v) = replay_and_measure(&imu, &dir.path().join("nav.csv"), &r, kind, threads);
     eprintln!("{format:?} {kind:?}: worst horizontal {h:.3e} m, vertical {v:.3e} m over 1 h");
     assert!(h < 0.01, "{format:?} {kind:?}: horizontal drift {h} m");
     assert!(v < 0.01, "{format:?} {kind:?}: vertical drift {v} m");
@@ -93,25 +91,25 @@ fn check(format: ImuFormat, kind: MechKind, t0: f64, threaded: bool) {
 
 #[test]
 fn ned_at_rest_for_an_hour_stays_within_1_cm() {
-    check(ImuFormat::CsvIncrements, MechKind::Ned, 0.0, true);
+    check(ImuFormat::CsvIncrements, MechKind::Ned, 0.0, 3);
 }
 
 #[test]
 fn ecef_at_rest_for_an_hour_stays_within_1_cm() {
-    check(ImuFormat::CsvIncrements, MechKind::Ecef, 0.0, true);
+    check(ImuFormat::CsvIncrements, MechKind::Ecef, 0.0, 2);
 }
 
 #[test]
 fn tangent_at_rest_for_an_hour_stays_within_1_cm() {
-    check(ImuFormat::CsvIncrements, MechKind::Tangent, 0.0, false);
+    check(ImuFormat::CsvIncrements, MechKind::Tangent, 0.0, 1);
 }
 
 #[test]
 fn kfgins_input_at_rest_for_an_hour_stays_within_1_cm() {
-    check(ImuFormat::KfGins, MechKind::Ned, 1234.5, false);
+    check(ImuFormat::KfGins, MechKind::Ned, 1234.5, 1);
 }
 
 #[test]
 fn rates_input_at_rest_for_an_hour_stays_within_1_cm() {
-    check(ImuFormat::CsvRates, MechKind::Ned, 100.0, true);
+    check(ImuFormat::CsvRates, MechKind::Ned, 100.0, 3);
 }

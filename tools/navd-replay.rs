@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! navd-replay --config FILE --imu FILE [--imu-format auto|csv|kfgins] --out FILE
-//!             [--out-format csv|kfgins] [--single-thread] [-v|-q]
+//!             [--out-format csv|kfgins] [--threads 1|2|3] [-v|-q]
 //! ```
 //! Logs and the final summary go to stderr.
 
@@ -15,7 +15,7 @@ use anyhow::Result;
 use clap::{Parser, ValueEnum};
 use navd::config::ReplayConfig;
 use navd::formats::{ImuFormatChoice, ImuReader, NavFormat, NavWriter, NonFinitePolicy};
-use navd::replay::{FreeInertial, InputEvent, Replay, ReplayOptions, Threaded};
+use navd::replay::{FreeInertial, InputEvent, Replay, ReplayOptions, Threaded, ThreadedSink};
 use tracing::info;
 
 /// IMU input format.
@@ -57,9 +57,10 @@ struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = OutFormatArg::Csv)]
     out_format: OutFormatArg,
-    /// Read and parse the IMU file on the navigation thread instead of a reader thread.
-    #[arg(long)]
-    single_thread: bool,
+    /// Threads: 1 does everything on one thread; 2 adds a reader thread (reading and
+    /// parsing); 3 also moves formatting and writing to a writer thread.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=3))]
+    threads: u8,
     /// More log output (debug level; every rejected sample).
     #[arg(short, long)]
     verbose: bool,
@@ -119,12 +120,11 @@ fn run(args: &Args) -> Result<()> {
         ..ReplayOptions::default()
     };
     let nav = FreeInertial::new(cfg.mechanization.frame, &init);
-    let mut replay = Replay::new(nav, writer, opts);
     let events = reader.map(|r| r.map(InputEvent::from));
-    let summary = if args.single_thread {
-        replay.run(events)?
-    } else {
-        replay.run(Threaded::spawn(events)?)?
+    let summary = match args.threads {
+        1 => Replay::new(nav, writer, opts).run(events)?,
+        2 => Replay::new(nav, writer, opts).run(Threaded::spawn(events)?)?,
+        _ => Replay::new(nav, ThreadedSink::spawn(writer)?, opts).run(Threaded::spawn(events)?)?,
     };
     let wall = started.elapsed().as_secs_f64();
     let r = summary.rejects;

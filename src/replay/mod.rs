@@ -3,7 +3,8 @@
 //! [`Replay`] pulls input events from a source iterator (IMU records from
 //! [`crate::formats::ImuReader`], possibly on a reader thread with [`Threaded`]), validates
 //! each IMU sample with [`IncrementBuilder`], hands every accepted increment to a
-//! [`Navigator`] and writes the navigator's solution to a [`NavSink`] after each one.
+//! [`Navigator`] and writes the navigator's solution to a [`NavSink`] after each one (possibly
+//! on a writer thread with [`ThreadedSink`]).
 //! [`FreeInertial`] is the navigator for free-inertial replay; an aided navigator and aiding
 //! events (GNSS) plug into the same driver: [`InputEvent`] gets one variant per event kind and
 //! the driver one match arm.
@@ -47,7 +48,7 @@ pub mod threaded;
 
 pub use navigator::{FreeInertial, Navigator};
 pub use sink::NavSink;
-pub use threaded::Threaded;
+pub use threaded::{Threaded, ThreadedSink};
 
 use nalgebra::Vector3;
 use thiserror::Error;

@@ -1,11 +1,17 @@
-//! A source iterator run on its own thread, so that reading and parsing overlap with the
-//! navigation and the writing (the replay's throughput on a 2-core machine).
+//! Pipelining the replay over threads: [`Threaded`] runs the source iterator (reading and
+//! parsing) on its own thread, [`ThreadedSink`] runs a sink (formatting and writing) on its own
+//! thread, so that both overlap with the navigation, which stays sequential on the calling
+//! thread.
 //!
-//! The reader thread fills batches of items and sends them over a bounded channel: one
-//! allocation and one channel operation per batch of 1024 items, none per item.
+//! Items travel in batches of 1024 over bounded channels: one allocation and one channel
+//! operation per batch, none per item.
 
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
+
+use super::sink::NavSink;
+use crate::formats::WriteError;
+use crate::mech::NavState;
 
 /// Items per batch.
 const BATCH: usize = 1024;
@@ -76,6 +82,110 @@ impl<T> Iterator for Threaded<T> {
     }
 }
 
+/// A [`NavSink`] whose writes happen on a background thread.
+///
+/// Solutions are collected in batches and handed to the inner sink on its own thread, in
+/// order. A write error of the inner sink stops that thread; it is returned by the next
+/// [`NavSink::write`] that sends a batch, or by [`NavSink::finish`]. Dropping the sink without
+/// `finish` still writes everything and waits for the thread (errors are then lost).
+#[derive(Debug)]
+pub struct ThreadedSink<S> {
+    tx: Option<SyncSender<Vec<NavState>>>,
+    batch: Vec<NavState>,
+    handle: Option<JoinHandle<Result<S, WriteError>>>,
+    inner: Option<S>,
+}
+
+impl<S: NavSink + Send + 'static> ThreadedSink<S> {
+    /// Starts the writing thread around `inner`.
+    pub fn spawn(mut inner: S) -> std::io::Result<Self> {
+        let (tx, rx) = sync_channel::<Vec<NavState>>(IN_FLIGHT);
+        let handle = std::thread::Builder::new()
+            .name("navd-writer".into())
+            .spawn(move || {
+                for batch in rx {
+                    for s in &batch {
+                        inner.write(s)?;
+                    }
+                }
+                inner.finish()?;
+                Ok(inner)
+            })?;
+        Ok(Self {
+            tx: Some(tx),
+            batch: Vec::with_capacity(BATCH),
+            handle: Some(handle),
+            inner: None,
+        })
+    }
+
+    /// The inner sink, after a successful [`NavSink::finish`].
+    pub fn into_inner(mut self) -> Option<S> {
+        self.inner.take()
+    }
+
+    /// Waits for the thread; its error if it stopped on one.
+    fn join(&mut self) -> Result<(), WriteError> {
+        self.tx = None;
+        if let Some(h) = self.handle.take() {
+            match h.join() {
+                Ok(Ok(inner)) => self.inner = Some(inner),
+                Ok(Err(e)) => return Err(e),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+        Ok(())
+    }
+
+    fn send(&mut self) -> Result<(), WriteError> {
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        let sent = match &self.tx {
+            Some(tx) => tx.send(batch).is_ok(),
+            None => false,
+        };
+        if sent {
+            Ok(())
+        } else {
+            // The thread has stopped: on a write error, which `join` returns.
+            self.join()?;
+            Err(WriteError {
+                file: "(threaded sink)".into(),
+                source: std::io::Error::other("the writer thread has already finished"),
+            })
+        }
+    }
+}
+
+impl<S: NavSink + Send + 'static> NavSink for ThreadedSink<S> {
+    #[inline]
+    fn write(&mut self, s: &NavState) -> Result<(), WriteError> {
+        self.batch.push(*s);
+        if self.batch.len() >= BATCH {
+            self.send()?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), WriteError> {
+        if !self.batch.is_empty() && self.tx.is_some() {
+            self.send()?;
+        }
+        self.join()
+    }
+}
+
+impl<S> Drop for ThreadedSink<S> {
+    fn drop(&mut self) {
+        if let Some(tx) = self.tx.take() {
+            let batch = std::mem::take(&mut self.batch);
+            let _ = tx.send(batch);
+        }
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -108,5 +218,63 @@ mod tests {
             }
         });
         let _ = Threaded::spawn(it).unwrap().count();
+    }
+
+    fn state(t: f64) -> NavState {
+        NavState {
+            t,
+            pos: crate::earth::Geodetic::from_degrees(45.0, 7.0, 0.0),
+            v_n: nalgebra::Vector3::zeros(),
+            q_b_n: nalgebra::UnitQuaternion::identity(),
+        }
+    }
+
+    #[test]
+    fn threaded_sink_writes_everything_in_order() {
+        let mut sink = ThreadedSink::spawn(Vec::<NavState>::new()).unwrap();
+        let n = 3 * BATCH + 11;
+        for k in 0..n {
+            sink.write(&state(k as f64)).unwrap();
+        }
+        sink.finish().unwrap();
+        let v = sink.into_inner().unwrap();
+        assert_eq!(v.len(), n);
+        assert!(v.iter().enumerate().all(|(k, s)| s.t == k as f64));
+    }
+
+    /// A sink failing at its 5th write.
+    struct Failing(usize);
+    impl NavSink for Failing {
+        fn write(&mut self, _: &NavState) -> Result<(), WriteError> {
+            self.0 += 1;
+            if self.0 >= 5 {
+                return Err(WriteError {
+                    file: "full.csv".into(),
+                    source: std::io::Error::other("disk full"),
+                });
+            }
+            Ok(())
+        }
+        fn finish(&mut self) -> Result<(), WriteError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn threaded_sink_reports_the_inner_error() {
+        let mut sink = ThreadedSink::spawn(Failing(0)).unwrap();
+        let mut err = None;
+        for k in 0..20 * BATCH {
+            if let Err(e) = sink.write(&state(k as f64)) {
+                err = Some(e);
+                break;
+            }
+        }
+        let e = match err {
+            Some(e) => e,
+            None => sink.finish().unwrap_err(),
+        };
+        let m = e.to_string();
+        assert!(m.contains("full.csv") && m.contains("disk full"), "{m}");
     }
 }

@@ -16,7 +16,7 @@ use navd::formats::{
     ImuFormat, ImuFormatChoice, ImuReader, ImuWriter, NavFormat, NavWriter, NonFinitePolicy,
 };
 use navd::mech::MechKind;
-use navd::replay::{FreeInertial, InputEvent, Replay, ReplayOptions, Threaded};
+use navd::replay::{FreeInertial, InputEvent, Replay, ReplayOptions, Threaded, ThreadedSink};
 
 const DT: f64 = 0.005;
 const ROWS: u64 = 720_000;
@@ -36,7 +36,8 @@ fn write_inputs(dir: &Path) -> common::AtRest {
     rest
 }
 
-fn replay_once(dir: &Path, kind: MechKind, threaded: bool) -> u64 {
+/// One whole replay with 1, 2 (reader thread) or 3 (reader and writer threads) threads.
+fn replay_once(dir: &Path, kind: MechKind, threads: u8) -> u64 {
     let rest = common::AtRest::new(45.0, 7.0, 300.0, [1.0, -2.0, 30.0], 0.0);
     let reader = ImuReader::open(
         dir.join("imu_increments.csv"),
@@ -46,15 +47,45 @@ fn replay_once(dir: &Path, kind: MechKind, threaded: bool) -> u64 {
     .unwrap();
     let writer = NavWriter::create(dir.join("nav.csv"), NavFormat::Csv).unwrap();
     let nav = FreeInertial::new(kind, &rest.state(0.0));
-    let mut replay = Replay::new(nav, writer, ReplayOptions::default());
     let events = reader.map(|r| r.map(InputEvent::from));
-    let s = if threaded {
-        replay.run(Threaded::spawn(events).unwrap()).unwrap()
-    } else {
-        replay.run(events).unwrap()
-    };
+    let opts = ReplayOptions::default();
+    let s = match threads {
+        1 => Replay::new(nav, writer, opts).run(events),
+        2 => Replay::new(nav, writer, opts).run(Threaded::spawn(events).unwrap()),
+        _ => Replay::new(nav, ThreadedSink::spawn(writer).unwrap(), opts)
+            .run(Threaded::spawn(events).unwrap()),
+    }
+    .unwrap();
     assert_eq!(s.epochs, ROWS);
     s.epochs
+}
+
+fn read_only(dir: &Path) -> u64 {
+    let reader = ImuReader::open(
+        dir.join("imu_increments.csv"),
+        ImuFormatChoice::Auto,
+        NonFinitePolicy::Pass,
+    )
+    .unwrap();
+    let mut n = 0;
+    for r in reader {
+        std::hint::black_box(r.unwrap());
+        n += 1;
+    }
+    assert_eq!(n, ROWS);
+    n
+}
+
+fn write_only(dir: &Path) -> u64 {
+    let rest = common::AtRest::new(45.0, 7.0, 300.0, [1.0, -2.0, 30.0], 0.0);
+    let mut w = NavWriter::create(dir.join("nav_w.csv"), NavFormat::Csv).unwrap();
+    let mut s = rest.state(0.0);
+    for k in 1..=ROWS {
+        s.t = k as f64 * DT;
+        w.write_state(std::hint::black_box(&s)).unwrap();
+    }
+    w.flush().unwrap();
+    ROWS
 }
 
 fn bench(c: &mut Criterion) {
@@ -79,13 +110,19 @@ fn bench(c: &mut Criterion) {
         ("ecef", MechKind::Ecef),
         ("tangent", MechKind::Tangent),
     ] {
-        g.bench_function(format!("{name}_threaded"), |b| {
-            b.iter(|| replay_once(&dir, kind, true))
+        g.bench_function(format!("{name}_3_threads"), |b| {
+            b.iter(|| replay_once(&dir, kind, 3))
         });
     }
-    g.bench_function("ned_single_thread", |b| {
-        b.iter(|| replay_once(&dir, MechKind::Ned, false))
+    g.bench_function("ned_2_threads", |b| {
+        b.iter(|| replay_once(&dir, MechKind::Ned, 2))
     });
+    g.bench_function("ned_1_thread", |b| {
+        b.iter(|| replay_once(&dir, MechKind::Ned, 1))
+    });
+    // The parts, for the breakdown: parsing alone, formatting and writing alone.
+    g.bench_function("read_only", |b| b.iter(|| read_only(&dir)));
+    g.bench_function("write_only", |b| b.iter(|| write_only(&dir)));
     g.finish();
 }
 
