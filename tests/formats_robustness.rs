@@ -90,3 +90,51 @@ proptest! {
         }
     }
 }
+
+/// Number-like tokens: formatted floats in several styles, and near-misses.
+fn number_token() -> impl Strategy<Value = String> {
+    prop_oneof![
+        any::<f64>().prop_map(|x| x.to_string()),
+        any::<f64>().prop_map(|x| format!("{x:e}")),
+        any::<f64>().prop_map(|x| format!("{x:E}")),
+        (any::<f64>(), 0usize..20).prop_map(|(x, d)| format!("{x:.d$}")),
+        "[+-]?[0-9]{0,25}(\\.[0-9]{0,25})?([eE][+-]?[0-9]{0,4})?",
+        "[+-]?(nan|NaN|inf|Inf|INF|infinity|Infinity|iNfInItY)",
+        "[+-]?[0-9.eE+-]{0,8}",
+        "[ -~]{0,10}",
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(20_000))]
+    #[test]
+    fn fast_parser_agrees_with_the_standard_library(tok in number_token()) {
+        use navd::formats::text::{parse_f64, parse_f64_std};
+        let a = parse_f64(tok.as_bytes());
+        let b = parse_f64_std(tok.as_bytes());
+        match (a, b) {
+            (Some(x), Some(y)) => prop_assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "{tok}: {x} vs {y}"),
+            (None, None) => {}
+            _ => prop_assert!(false, "{tok}: fast {a:?}, std {b:?}"),
+        }
+    }
+
+    #[test]
+    fn fixed_formatting_agrees_with_the_standard_library_away_from_ties(
+        x in prop_oneof![-1e6..1e6f64, -1.0..1.0f64, -200.0..200.0f64],
+        d in 0usize..=12,
+    ) {
+        let mut v = Vec::new();
+        navd::formats::fixed::push_fixed(&mut v, x, d);
+        let ours = String::from_utf8(v).unwrap();
+        let std = format!("{x:.d$}");
+        let scaled = x.abs() * 10f64.powi(d as i32);
+        // The scaling x * 10^d rounds by up to half an ulp of the product: within that of a
+        // decimal tie, the two may round differently (both are within the documented bound).
+        let near_tie = (scaled - scaled.floor() - 0.5).abs() < scaled * 2.3e-16 + 1e-9;
+        let neg_zero = std.starts_with('-') && std.bytes().all(|c| matches!(c, b'-' | b'0' | b'.'));
+        if !near_tie && !neg_zero {
+            prop_assert_eq!(&ours, &std);
+        }
+    }
+}

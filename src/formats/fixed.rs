@@ -50,57 +50,59 @@ const DIGIT_PAIRS: &[u8; 200] = b"\
 6061626364656667686970717273747576777879\
 8081828384858687888990919293949596979899";
 
-/// Appends the decimal digits of `n`, exactly `width` of them (zero-padded), or as many as
-/// needed when `width` is 0.
+/// Writes the last `count` decimal digits of `n` into `buf[end - count..end]`, zero-padded.
 #[inline]
-fn push_digits(out: &mut Vec<u8>, mut n: u64, width: usize) {
-    let mut tmp = [b'0'; 20];
-    let mut i = tmp.len();
-    while n >= 100 {
+fn digits_backwards(buf: &mut [u8; 40], end: usize, mut n: u64, count: usize) {
+    let stop = end - count;
+    let mut i = end;
+    while i >= stop + 2 {
         let d = (n % 100) as usize * 2;
         n /= 100;
         i -= 2;
-        tmp[i..i + 2].copy_from_slice(&DIGIT_PAIRS[d..d + 2]);
+        buf[i] = DIGIT_PAIRS[d];
+        buf[i + 1] = DIGIT_PAIRS[d + 1];
     }
-    if n >= 10 {
-        let d = n as usize * 2;
-        i -= 2;
-        tmp[i..i + 2].copy_from_slice(&DIGIT_PAIRS[d..d + 2]);
-    } else if n > 0 || i == tmp.len() {
-        i -= 1;
-        tmp[i] = b'0' + n as u8;
+    if i > stop {
+        buf[i - 1] = b'0' + (n % 10) as u8;
     }
-    let len = tmp.len() - i;
-    if width > len {
-        // The digits written so far are preceded by zeros in `tmp` already.
-        i = tmp.len() - width;
-    }
-    out.extend_from_slice(&tmp[i..]);
 }
 
 /// Appends `x` with exactly `decimals` digits after the point (at most [`MAX_DECIMALS`]);
 /// `-0.000` is written without its sign.
+///
+/// The number is built in a fixed-size stack buffer that is appended whole and then truncated
+/// to its length, so that no variable-length copy (a `memmove` call) happens per number.
 #[inline]
 pub fn push_fixed(out: &mut Vec<u8>, x: f64, decimals: usize) {
-    debug_assert!(decimals <= MAX_DECIMALS);
-    let scaled = (x * POW10[decimals]).round();
-    if scaled.is_nan() || scaled.abs() >= MAX_SCALED {
+    let decimals = decimals.min(MAX_DECIMALS);
+    let scaled = x.abs() * POW10[decimals];
+    if scaled.is_nan() || scaled >= MAX_SCALED {
         // NaN, infinite, or too large for the integer path: exact standard formatting.
         let _ = write!(out, "{x:.decimals$}");
         return;
     }
-    let n = scaled.abs() as u64;
-    if scaled < 0.0 {
-        out.push(b'-');
-    }
-    if decimals == 0 {
-        push_digits(out, n, 0);
-        return;
-    }
+    // Round half away from zero; the truncating conversion is one instruction where
+    // `f64::round` is a libm call on the baseline x86-64 target.
+    let n = (scaled + 0.5) as u64;
     let p = POW10_U64[decimals];
-    push_digits(out, n / p, 0);
-    out.push(b'.');
-    push_digits(out, n % p, decimals);
+    let (int, frac) = (n / p, n % p);
+    let int_digits = int.checked_ilog10().map_or(1, |l| l as usize + 1);
+    let mut buf = [0u8; 40];
+    let mut len = 0;
+    if x < 0.0 && n != 0 {
+        buf[0] = b'-';
+        len = 1;
+    }
+    len += int_digits;
+    digits_backwards(&mut buf, len, int, int_digits);
+    if decimals > 0 {
+        buf[len] = b'.';
+        len += 1 + decimals;
+        digits_backwards(&mut buf, len, frac, decimals);
+    }
+    let start = out.len();
+    out.extend_from_slice(&buf);
+    out.truncate(start + len);
 }
 
 /// Appends the shortest decimal that reads back to exactly `x` (ryu; `NaN`, `inf`, `-inf` for

@@ -164,9 +164,15 @@ pub fn columns(line: &[u8], sep: Separator) -> Columns<'_> {
     }
 }
 
-/// Parses one column as an `f64` (Rust's standard parser: correctly rounded, Eisel-Lemire).
+/// Parses one column as an `f64`, correctly rounded (fast-float2: Eisel-Lemire on the bytes,
+/// no UTF-8 validation; accepts what Rust's `f64::from_str` accepts, which the tests check).
 #[inline]
 pub fn parse_f64(text: &[u8]) -> Option<f64> {
+    fast_float2::parse(text).ok()
+}
+
+/// [`parse_f64`] with Rust's standard parser (the reference the tests compare against).
+pub fn parse_f64_std(text: &[u8]) -> Option<f64> {
     std::str::from_utf8(text).ok()?.parse().ok()
 }
 
