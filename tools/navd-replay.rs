@@ -7,13 +7,16 @@
 //! ```
 //! Logs and the final summary go to stderr.
 
-use std::io::IsTerminal;
+use std::io::{BufReader, IsTerminal, Read, Write};
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use clap::{Parser, ValueEnum};
 use navd::config::ReplayConfig;
+use navd::formats::imu::READ_BUFFER;
 use navd::formats::{ImuFormatChoice, ImuReader, NavFormat, NavWriter, NonFinitePolicy};
 use navd::replay::{FreeInertial, InputEvent, Replay, ReplayOptions, Threaded, ThreadedSink};
 use tracing::info;
@@ -101,7 +104,22 @@ fn run(args: &Args) -> Result<()> {
         ImuFormatArg::Kfgins => ImuFormatChoice::KfGins,
     };
     // Non-finite values pass to the sample validation, which rejects and counts them.
-    let reader = ImuReader::open(&args.imu, choice, NonFinitePolicy::Pass)?;
+    let file = std::fs::File::open(&args.imu)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.imu.display()))?;
+    let total_bytes = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let bytes_read = Arc::new(AtomicU64::new(0));
+    let counted = Counting {
+        inner: file,
+        count: Arc::clone(&bytes_read),
+    };
+    let reader = ImuReader::new(
+        BufReader::with_capacity(READ_BUFFER, counted),
+        args.imu.display().to_string(),
+        choice,
+        NonFinitePolicy::Pass,
+    )?;
+    let progress = (std::io::stderr().is_terminal() && !args.quiet && total_bytes > 0)
+        .then(|| Progress::start(bytes_read, total_bytes));
     let out_format = match args.out_format {
         OutFormatArg::Csv => NavFormat::Csv,
         OutFormatArg::Kfgins => NavFormat::KfGins,
@@ -126,6 +144,7 @@ fn run(args: &Args) -> Result<()> {
         2 => Replay::new(nav, writer, opts).run(Threaded::spawn(events)?)?,
         _ => Replay::new(nav, ThreadedSink::spawn(writer)?, opts).run(Threaded::spawn(events)?)?,
     };
+    drop(progress);
     let wall = started.elapsed().as_secs_f64();
     let r = summary.rejects;
     info!(
@@ -148,4 +167,61 @@ fn run(args: &Args) -> Result<()> {
         "throughput"
     );
     Ok(())
+}
+
+/// A reader that counts the bytes it delivers (one atomic add per buffer refill).
+struct Counting<R> {
+    inner: R,
+    count: Arc<AtomicU64>,
+}
+
+impl<R: Read> Read for Counting<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.count.fetch_add(n as u64, Ordering::Relaxed);
+        Ok(n)
+    }
+}
+
+/// A progress line on stderr (only started when stderr is a terminal), cleared on drop.
+struct Progress {
+    stop: Arc<AtomicBool>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Progress {
+    fn start(read: Arc<AtomicU64>, total: u64) -> Self {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&stop);
+        let handle = std::thread::spawn(move || {
+            let mut err = std::io::stderr();
+            while !flag.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(200));
+                let pct = 100.0 * read.load(Ordering::Relaxed) as f64 / total as f64;
+                let width = 40;
+                let filled = ((pct / 100.0) * width as f64) as usize;
+                let _ = write!(
+                    err,
+                    "\r[{}{}] {pct:5.1}%",
+                    "#".repeat(filled.min(width)),
+                    " ".repeat(width - filled.min(width))
+                );
+                let _ = err.flush();
+            }
+            let _ = write!(err, "\r\x1b[K");
+        });
+        Self {
+            stop,
+            handle: Some(handle),
+        }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
 }
