@@ -151,8 +151,13 @@ impl RejectCounts {
 /// Checks samples and turns them into increments.
 ///
 /// The first accepted sample only fixes the start time (an increment needs an interval, a rate
-/// needs a neighbour). A rejected sample leaves the builder as it was; after a gap longer than
-/// [`ImuLimits::max_dt`] the builder restarts from the sample after the gap.
+/// needs a neighbour). A rejected sample leaves the builder as it was, with one exception: an
+/// *increment* whose time is valid and advances but whose values are rejected (non-finite or
+/// out of range) still ends its interval, so that the next increment covers only its own
+/// interval `(t_bad, t_next]` (the bad interval is lost, not merged into the next one's `dt`,
+/// which would integrate gravity over two intervals against one interval of specific force).
+/// After a gap longer than [`ImuLimits::max_dt`] the builder restarts from the sample after
+/// the gap.
 #[derive(Debug, Clone)]
 pub struct IncrementBuilder {
     limits: ImuLimits,
@@ -187,9 +192,24 @@ impl IncrementBuilder {
             Ok(inc) => Ok(inc),
             Err(e) => {
                 self.rejects.count(&e);
-                if matches!(e, SampleError::GapTooLong { .. }) {
-                    // Start again from this sample: it is valid, only the interval is not.
-                    self.prev = Some(*s);
+                match e {
+                    SampleError::GapTooLong { .. } => {
+                        // Start again from this sample: it is valid, only the interval is not.
+                        self.prev = Some(*s);
+                    }
+                    SampleError::NonFinite { .. } | SampleError::OutOfRange { .. }
+                        if s.kind == SampleKind::Increments
+                            && s.t.is_finite()
+                            && self.prev.is_some_and(|p| s.t > p.t) =>
+                    {
+                        // The bad increment still ends its interval (only its time is used).
+                        self.prev = Some(ImuSample {
+                            gyro: Vector3::zeros(),
+                            accel: Vector3::zeros(),
+                            ..*s
+                        });
+                    }
+                    _ => {}
                 }
                 Err(e)
             }
@@ -316,6 +336,33 @@ mod tests {
             (2, 2, 1)
         );
         assert_eq!(r.total(), 5);
+    }
+
+    #[test]
+    fn a_rejected_increment_still_ends_its_interval() {
+        let inc = |t: f64, dv: f64| ImuSample {
+            t,
+            gyro: Vector3::zeros(),
+            accel: Vector3::new(0.0, 0.0, dv),
+            kind: SampleKind::Increments,
+        };
+        let mut b = IncrementBuilder::new(ImuLimits::default());
+        b.push(&inc(0.0, 0.0)).unwrap();
+        b.push(&inc(0.005, -0.049)).unwrap();
+        assert!(b.push(&inc(0.010, f64::NAN)).is_err());
+        // The next increment covers (0.010, 0.015] only, like its data.
+        let next = b.push(&inc(0.015, -0.049)).unwrap().unwrap();
+        assert!((next.dt - 0.005).abs() < 1e-15, "{}", next.dt);
+        // Out of range: same. A non-finite time cannot end an interval.
+        assert!(b.push(&inc(0.020, 1e3)).is_err());
+        assert!((b.push(&inc(0.025, -0.049)).unwrap().unwrap().dt - 0.005).abs() < 1e-15);
+        assert!(b.push(&inc(f64::NAN, -0.049)).is_err());
+        assert!((b.push(&inc(0.035, -0.049)).unwrap().unwrap().dt - 0.010).abs() < 1e-15);
+        // Rates keep interpolating across a rejected sample.
+        let mut b = IncrementBuilder::new(ImuLimits::default());
+        b.push(&rate(0.0, 0.1)).unwrap();
+        assert!(b.push(&rate(0.01, f64::NAN)).is_err());
+        assert!((b.push(&rate(0.02, 0.1)).unwrap().unwrap().dt - 0.02).abs() < 1e-15);
     }
 
     #[test]
