@@ -95,3 +95,56 @@ fn bad_rows_are_rejected_counted_and_the_output_stays_finite() {
         );
     }
 }
+
+#[test]
+fn rejected_increments_with_valid_times_do_not_disturb_a_vehicle_at_rest() {
+    // At rest, losing an interval loses nothing: the solution must stay at rest. (Merging the
+    // lost interval into the next increment's dt would integrate gravity over two intervals
+    // against one of specific force: a g dt = 4.9 cm/s velocity error per bad row.) A row
+    // whose *time* is bad cannot end an interval, so its interval is merged into the next one;
+    // that case is not tested here.
+    let r = AtRest::new(45.0, 7.0, 300.0, [0.0, 1.0, 60.0], 0.0);
+    let mut samples: Vec<_> = r.increments(DT, 4000).collect();
+    samples[100].accel.x = f64::NAN;
+    samples[200].gyro.z = f64::INFINITY;
+    samples[300].gyro.y = 50.0 * DT; // 50 rad/s: out of range
+    // Extra records with a time that does not advance: a stale one (time going backwards) and
+    // a duplicate (repeated time). Their rejection loses no interval.
+    let stale = samples[300];
+    samples.insert(501, stale);
+    let dup = samples[400];
+    samples.insert(401, dup);
+    let events = || {
+        samples.iter().enumerate().map(|(i, s)| {
+            Ok(InputEvent::Imu(navd::formats::ImuRecord {
+                line: i as u64 + 2,
+                sample: *s,
+            }))
+        })
+    };
+    for kind in [MechKind::Ned, MechKind::Ecef, MechKind::Tangent] {
+        let mut out = Vec::new();
+        let mut replay = Replay::new(
+            FreeInertial::new(kind, &r.state(0.0)),
+            &mut out,
+            ReplayOptions::default(),
+        );
+        let s = replay.run(events()).unwrap();
+        assert_eq!(s.rejects.total(), 5, "{:?}", s.rejects);
+        for st in &out {
+            let e = st.error_to(&r.state(st.t));
+            assert!(
+                st.v_n.norm() < 1e-6,
+                "{kind:?} t={}: v_n = {}",
+                st.t,
+                st.v_n
+            );
+            assert!(
+                e.dr_n.norm() < 1e-3,
+                "{kind:?} t={}: dr_n = {}",
+                st.t,
+                e.dr_n
+            );
+        }
+    }
+}

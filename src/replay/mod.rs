@@ -38,9 +38,12 @@
 //! increasing, gap longer than `max_dt`, out of range) is counted by reason
 //! ([`ReplaySummary::rejects`]) and logged (the first [`ReplayOptions::logged_rejects`] at
 //! `warn` level with file and line, the rest at `debug`); it never reaches the navigator. The
-//! next accepted sample's increment starts at the last accepted sample (after a long gap: at
-//! the first sample after the gap; the gap itself is not integrated). Should the solution ever
-//! become non-finite, the replay stops with [`ReplayError::Diverged`] rather than write it.
+//! next accepted sample's increment starts at the last accepted sample, or, for increments, at
+//! the last rejected one whose time was valid (its interval is then lost rather than merged
+//! into the next increment); after a long gap it starts at the first sample after the gap (the
+//! gap itself is not integrated). A lost interval is not integrated at all: the solution moves
+//! on to the next increment's start time. Should the solution ever become non-finite, the
+//! replay stops with [`ReplayError::Diverged`] rather than write it.
 
 pub mod navigator;
 pub mod sink;
