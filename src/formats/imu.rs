@@ -19,8 +19,8 @@
 //! a number). A line with a comma that is not a known header is a header mismatch.
 //!
 //! Writing uses the shortest decimal that reads back to the same `f64` (ryu), so a written file
-//! reads back bit for bit: IMU increments are not rounded on their way through a file (a 1e-9
-//! m/s rounding of every 5 ms velocity increment would be an accelerometer bias of 1e-7 m/s^2).
+//! reads back bit for bit: IMU increments are not rounded on their way through a file (rounding
+//! every 5 ms velocity increment to 1e-9 m/s would be an accelerometer bias of up to 1e-7 m/s^2).
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
