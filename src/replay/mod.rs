@@ -159,7 +159,8 @@ impl<N: Navigator, S: NavSink> Replay<N, S> {
     }
 
     /// Runs the replay over `source` to its end: writes the initial solution, then one
-    /// solution per accepted increment, and finishes the sink.
+    /// solution per accepted increment, and finishes the sink. A `Replay` runs one source:
+    /// call this once.
     pub fn run<I>(&mut self, source: I) -> Result<ReplaySummary, ReplayError>
     where
         I: IntoIterator<Item = Result<InputEvent, ReadError>>,
