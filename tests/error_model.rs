@@ -116,12 +116,17 @@ fn van_loan_and_series_agree_and_propagator_matches_dense_product() {
     }
     p[(0, 7)] = 0.1;
     p[(7, 0)] = 0.1;
-    let mut prop = CovPropagator::<21>::new();
-    let mut p1 = p;
-    prop.propagate(&mut p1, &f, &qc, dt);
     let p_dense = phi_s * (p + qc * (0.5 * dt)) * phi_s.transpose() + qc * (0.5 * dt);
-    assert!((p1 - p_dense).abs().max() < 1e-12 * p_dense.abs().max());
-    assert!((prop.phi() - phi_s).abs().max() < 1e-15);
+    for mut prop in [
+        CovPropagator::<21>::new(),
+        CovPropagator::<21>::for_model(&model),
+    ] {
+        let mut p1 = p;
+        prop.propagate(&mut p1, &f, &qc, dt);
+        assert!((p1 - p_dense).abs().max() < 1e-12 * p_dense.abs().max());
+        assert!((prop.phi() - phi_s).abs().max() < 1e-15);
+        assert_eq!(p1, p1.transpose());
+    }
 }
 
 /// Generates increments for a moving vehicle from the current state of a reference

@@ -67,10 +67,14 @@ struct RowPattern {
 
 impl RowPattern {
     fn new(mask: &BlockMask, n: usize) -> Self {
+        Self::from_fn(n, |i, k| mask[i / 3][k / 3])
+    }
+
+    fn from_fn(n: usize, keep: impl Fn(usize, usize) -> bool) -> Self {
         let mut start = vec![0];
         let mut cols = Vec::new();
         for i in 0..n {
-            cols.extend((0..n).filter(|k| mask[i / 3][k / 3]));
+            cols.extend((0..n).filter(|&k| keep(i, k)));
             start.push(cols.len());
         }
         Self { start, cols }
@@ -80,8 +84,8 @@ impl RowPattern {
 /// `out = B A^T`: column `i` of the result is `sum_k A[i][k] B[:, k]` over the pattern of `A`.
 /// For symmetric `B` this is `(A B)^T`. Each output column is accumulated in a local array
 /// (registers) from contiguous columns of `B` and stored once.
-#[inline]
-fn mul_transposed<const N: usize>(
+#[inline(always)]
+fn mul_transposed_generic<const N: usize>(
     a: &SMatrix<f64, N, N>,
     pat: &RowPattern,
     b: &SMatrix<f64, N, N>,
@@ -102,6 +106,73 @@ fn mul_transposed<const N: usize>(
         out[i * N..i * N + N].copy_from_slice(&acc);
     }
 }
+
+/// `out = B A^T` restricted to its upper triangle (rows `0..=i` of column `i`); for
+/// `B = A P` this is the upper triangle of the symmetric `A P A^T`.
+#[inline(always)]
+fn mul_transposed_upper_generic<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    pat: &RowPattern,
+    b: &SMatrix<f64, N, N>,
+    out: &mut SMatrix<f64, N, N>,
+) {
+    let a = a.as_slice();
+    let b = b.as_slice();
+    let out = out.as_mut_slice();
+    for i in 0..N {
+        let mut acc = [0.0f64; N];
+        for &k in &pat.cols[pat.start[i]..pat.start[i + 1]] {
+            let a_ik = a[k * N + i];
+            let src = &b[k * N..k * N + i + 1];
+            for (d, s) in acc[..=i].iter_mut().zip(src) {
+                *d += a_ik * s;
+            }
+        }
+        out[i * N..i * N + i + 1].copy_from_slice(&acc[..=i]);
+    }
+}
+
+/// The two products, compiled for AVX2 and FMA as well as for the baseline, chosen at run time:
+/// the crate is built for generic x86-64 (SSE2), where these loops reach half the machine's
+/// throughput.
+macro_rules! dispatch {
+    ($name:ident, $generic:ident, $avx:ident) => {
+        #[inline]
+        fn $name<const N: usize>(
+            a: &SMatrix<f64, N, N>,
+            pat: &RowPattern,
+            b: &SMatrix<f64, N, N>,
+            out: &mut SMatrix<f64, N, N>,
+        ) {
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only
+                // requirement of a `target_feature` function.
+                unsafe { $avx(a, pat, b, out) };
+                return;
+            }
+            $generic(a, pat, b, out)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn $avx<const N: usize>(
+            a: &SMatrix<f64, N, N>,
+            pat: &RowPattern,
+            b: &SMatrix<f64, N, N>,
+            out: &mut SMatrix<f64, N, N>,
+        ) {
+            $generic(a, pat, b, out)
+        }
+    };
+}
+
+dispatch!(mul_transposed, mul_transposed_generic, mul_transposed_avx2);
+dispatch!(
+    mul_transposed_upper,
+    mul_transposed_upper_generic,
+    mul_transposed_upper_avx2
+);
 
 /// Propagates the error covariance over one step with the second-order series transition
 /// matrix, multiplying only structurally non-zero blocks.
@@ -143,6 +214,36 @@ impl<const N: usize> CovPropagator<N> {
         }
     }
 
+    /// A propagator that skips, besides the zero blocks, the elements that are structurally
+    /// zero inside them for this model (found by evaluating `F` at a generic point, plus the
+    /// whole diagonal). Faster than [`Self::new`] by the share of those elements.
+    pub fn for_model(model: &crate::errstate::ErrorModel<N>) -> Self {
+        use crate::errstate::Linearization;
+        use nalgebra::{UnitQuaternion, Vector3};
+        let generic = Linearization {
+            pos: crate::earth::Geodetic {
+                lat: 0.6123,
+                lon: 0.3,
+                h: 123.4,
+            },
+            v_n: Vector3::new(7.1, -3.3, 0.27),
+            c_b_n: UnitQuaternion::from_euler_angles(0.11, -0.07, 1.3)
+                .to_rotation_matrix()
+                .into_inner(),
+            f_b: Vector3::new(0.31, -0.22, -9.7),
+            w_ib_b: Vector3::new(0.013, -0.021, 0.17),
+        };
+        let f = model.f(&generic);
+        let nz = |m: &SMatrix<f64, N, N>, i: usize, k: usize| i == k || m[(i, k)] != 0.0;
+        let mut base = Self::new();
+        // Boolean structure of F and of Phi = I + F + F^2 at element level, within the blocks.
+        let fs = SMatrix::<f64, N, N>::from_fn(|i, k| if nz(&f, i, k) { 1.0 } else { 0.0 });
+        let phi_s = fs + fs * fs;
+        base.f_t_pat = RowPattern::from_fn(N, |i, k| nz(&fs, k, i) && base.f_mask[k / 3][i / 3]);
+        base.phi_pat = RowPattern::from_fn(N, |i, k| nz(&phi_s, i, k));
+        base
+    }
+
     /// The structural mask of `F` this propagator assumes.
     pub fn f_mask(&self) -> &BlockMask {
         &self.f_mask
@@ -154,14 +255,32 @@ impl<const N: usize> CovPropagator<N> {
     }
 
     /// `Phi = I + F dt + (F dt)^2 / 2` into `self.phi`.
+    ///
+    /// Uses the structure of the model: the rows of the sensor-error states (9 onwards) hold
+    /// only their diagonal, so `F^2` has navigation rows `sum_k F[0..9, k] F[k][j]` and the
+    /// diagonal `F[i][i]^2` below.
     #[inline]
     pub fn transition(&mut self, f: &SMatrix<f64, N, N>, dt: f64) {
-        // F F = F (F^T)^T = mul_transposed(F^T, F): column j is sum_k F[k][j] F[:, k].
-        let ft = f.transpose();
-        mul_transposed(&ft, &self.f_t_pat, f, &mut self.tmp);
-        let half_dt2 = 0.5 * dt * dt;
+        const NAV: usize = 9;
         let fs = f.as_slice();
-        let f2 = self.tmp.as_slice();
+        let f2 = self.tmp.as_mut_slice();
+        f2.fill(0.0);
+        for j in 0..N {
+            // Column j of F^2 (navigation rows): sum over the non-zero F[k][j].
+            let mut acc = [0.0f64; NAV];
+            for &k in &self.f_t_pat.cols[self.f_t_pat.start[j]..self.f_t_pat.start[j + 1]] {
+                let f_kj = fs[j * N + k];
+                let col: &[f64; NAV] = fs[k * N..k * N + NAV].try_into().expect("9 rows");
+                for r in 0..NAV {
+                    acc[r] += f_kj * col[r];
+                }
+            }
+            f2[j * N..j * N + NAV].copy_from_slice(&acc);
+        }
+        for i in NAV..N {
+            f2[i * N + i] = fs[i * N + i] * fs[i * N + i];
+        }
+        let half_dt2 = 0.5 * dt * dt;
         for ((p, f), f2) in self.phi.as_mut_slice().iter_mut().zip(fs).zip(f2.iter()) {
             *p = f * dt + f2 * half_dt2;
         }
@@ -185,13 +304,12 @@ impl<const N: usize> CovPropagator<N> {
         // tmp = P Phi^T = (Phi P)^T; transposed in place it is Phi P; then P = (Phi P) Phi^T.
         mul_transposed(&self.phi, &self.phi_pat, p, &mut self.tmp);
         self.tmp.transpose_mut();
-        mul_transposed(&self.phi, &self.phi_pat, &self.tmp, p);
+        mul_transposed_upper(&self.phi, &self.phi_pat, &self.tmp, p);
         add_block_diagonal(p, qc, half_dt);
+        // Only the upper triangle was computed: mirror it (P stays exactly symmetric).
         for i in 0..N {
             for j in i + 1..N {
-                let m = 0.5 * (p[(i, j)] + p[(j, i)]);
-                p[(i, j)] = m;
-                p[(j, i)] = m;
+                p[(j, i)] = p[(i, j)];
             }
         }
     }

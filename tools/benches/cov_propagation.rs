@@ -43,7 +43,7 @@ fn setup<const N: usize>() -> (ErrorModel<N>, Linearization, SMatrix<f64, N, N>)
 fn bench_n<const N: usize>(c: &mut Criterion) {
     let (model, lin, p0) = setup::<N>();
     let dt = 0.005;
-    let mut prop = CovPropagator::<N>::new();
+    let mut prop = CovPropagator::<N>::for_model(&model);
     let mut p = p0;
     c.bench_function(&format!("cov_step_{N}_block_sparse (F, Qc, Phi, P)"), |b| {
         b.iter(|| {

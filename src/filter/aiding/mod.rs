@@ -192,11 +192,12 @@ impl<const N: usize> Aiding<N> {
         let keep_back = (0.5 * cfg.zupt.window_s * rate).ceil() as usize + 2;
         let capacity =
             ((cfg.horizon_s + cfg.apply_delay_s + 1.0) * rate).ceil() as usize + keep_back;
+        let model = ErrorModel::new(cfg.imu);
         Self {
             cfg,
-            model: ErrorModel::new(cfg.imu),
-            prop: CovPropagator::new(),
-            carry: CovPropagator::new(),
+            model,
+            prop: CovPropagator::for_model(&model),
+            carry: CovPropagator::for_model(&model),
             ring: VecDeque::with_capacity(capacity),
             processed: 0,
             keep_back,
