@@ -130,3 +130,52 @@ fn bad_configuration_is_rejected_with_the_key() {
         assert!(e.contains("bad.toml"), "{e} should name the file");
     }
 }
+
+#[test]
+fn along_a_recorded_stationary_trajectory_equals_the_stationary_analysis() {
+    // Two independent computations: Van Loan with the constant F of the rest state, and the
+    // per-epoch series along navd-sim's files of the same rest state (truth and exact rates).
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = navd::sim::Scenario::from_file(std::path::Path::new("config/sim/static.toml")).unwrap();
+    sc.imu.errors_enabled = false;
+    sc.segments.truncate(1);
+    navd::sim::run_to_dir(&sc, dir.path()).unwrap();
+    let text = |table: &str| {
+        format!(
+            r#"
+            states = 15
+            duration_s = 300.0
+            step_s = 10.0
+            {table}
+            [initial_sigma]
+            position_m = 1.0
+            velocity_mps = 0.01
+            attitude_deg = [0.05, 0.05, 0.5]
+            [imu.gyro]
+            bias_deg_per_h = 5.0
+            arw_deg_per_sqrt_h = 0.25
+            [imu.accel]
+            bias_mg = 2.0
+            vrw_m_per_s_per_sqrt_h = 0.03
+            "#
+        )
+    };
+    let s = sc.start;
+    let stationary = format!(
+        "[stationary]\nlat_deg = {}\nlon_deg = {}\nh_m = {}\nyaw_deg = {}",
+        s.pos.lat_deg(),
+        s.pos.lon_deg(),
+        s.pos.h,
+        s.euler.yaw.to_degrees()
+    );
+    let cfg_path = dir.path().join("along.toml");
+    std::fs::write(&cfg_path, text("[trajectory]\ntruth = \"truth.csv\"\nimu = \"imu.csv\"")).unwrap();
+    let along = CovarianceConfig::from_file(&cfg_path).unwrap().run().unwrap();
+    let fixed: CovarianceConfig = toml::from_str(&text(&stationary)).unwrap();
+    let fixed = fixed.run().unwrap();
+    let (a, b) = (along.sigma.last().unwrap(), fixed.sigma.last().unwrap());
+    assert!((along.t.last().unwrap() - fixed.t.last().unwrap()).abs() < 1e-6);
+    for i in 0..15 {
+        assert!((a[i] / b[i] - 1.0).abs() < 0.005, "state {i}: {} vs {}", a[i], b[i]);
+    }
+}

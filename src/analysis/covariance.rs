@@ -1,11 +1,12 @@
 //! Covariance analysis: the "simulation analysis of the full linear model" (Farrell section
 //! 11.4.4). The error covariance is propagated without measurements,
-//! `P(k+1) = Phi P(k) Phi^T + Qd`, along a stationary trajectory, and the one-sigma error of
-//! every state is reported over time. It answers "how fast does this IMU drift unaided?" from
-//! the datasheet alone.
+//! `P(k+1) = Phi P(k) Phi^T + Qd`, along a stationary trajectory or along a recorded one
+//! (`truth.csv` and an IMU file, e.g. from `navd-sim`), and the one-sigma error of every state is
+//! reported over time. It answers "how fast does this IMU drift unaided?" from the datasheet
+//! alone.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{SMatrix, Vector3};
 use serde::Deserialize;
@@ -63,6 +64,18 @@ pub struct StationarySpec {
     pub yaw_deg: f64,
 }
 
+/// A recorded trajectory: the true states and the IMU output along them.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySpec {
+    /// Nav CSV of the true states (`truth.csv`), one row per IMU epoch; relative to the
+    /// configuration file.
+    pub truth: PathBuf,
+    /// IMU file (rates or increments, any format `navd-replay` reads), relative to the
+    /// configuration file.
+    pub imu: PathBuf,
+}
+
 /// Initial one-sigma navigation errors (sensor errors start from the IMU datasheet).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -102,8 +115,15 @@ pub struct CovarianceConfig {
     /// Output and propagation step (s).
     #[serde(default = "default_step")]
     pub step_s: f64,
-    /// The (stationary) trajectory.
-    pub stationary: StationarySpec,
+    /// Linearise at rest here (give this or `trajectory`).
+    #[serde(default)]
+    pub stationary: Option<StationarySpec>,
+    /// Linearise along a recorded trajectory (give this or `stationary`).
+    #[serde(default)]
+    pub trajectory: Option<TrajectorySpec>,
+    /// Directory the trajectory paths are relative to (the configuration file's).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
     /// Hold the vertical channel, as a perfect altimeter would: the height and vertical velocity
     /// errors stay zero. Unaided, the vertical channel diverges as `cosh(sqrt(2 g / R) t)` and
     /// its velocity error leaks into the horizontal through Coriolis, which hides the Schuler
@@ -154,6 +174,17 @@ pub enum AnalysisError {
         /// Cause.
         source: ErrorSpecError,
     },
+    /// A trajectory file could not be read (the message names file and line).
+    #[error(transparent)]
+    Trajectory(#[from] crate::formats::ReadError),
+    /// The truth and IMU files do not describe the same epochs.
+    #[error("{truth}: no true state at IMU time {t} s (the files must share their epochs)")]
+    Mismatch {
+        /// Truth file.
+        truth: String,
+        /// IMU epoch without a true state.
+        t: f64,
+    },
     /// Writing the CSV failed.
     #[error("writing {path}: {source}")]
     Write {
@@ -186,10 +217,11 @@ impl CovarianceConfig {
             path: p.clone(),
             source,
         })?;
-        let cfg: Self = toml::from_str(&text).map_err(|e| AnalysisError::Parse {
+        let mut cfg: Self = toml::from_str(&text).map_err(|e| AnalysisError::Parse {
             path: p.clone(),
             source: Box::new(e),
         })?;
+        cfg.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         cfg.check(&p)?;
         Ok(cfg)
     }
@@ -212,8 +244,19 @@ impl CovarianceConfig {
         if !(self.step_s.is_finite() && self.step_s > 0.0 && self.step_s <= self.duration_s) {
             return Err(invalid("step_s", "must be positive and at most duration_s"));
         }
-        if !self.stationary.lat_deg.is_finite() || self.stationary.lat_deg.abs() >= 89.9 {
-            return Err(invalid("stationary.lat_deg", "must be within +-89.9 deg"));
+        match (&self.stationary, &self.trajectory) {
+            (Some(st), None) => {
+                if !st.lat_deg.is_finite() || st.lat_deg.abs() >= 89.9 {
+                    return Err(invalid("stationary.lat_deg", "must be within +-89.9 deg"));
+                }
+            }
+            (None, Some(_)) => {}
+            _ => {
+                return Err(invalid(
+                    "stationary",
+                    "give exactly one of [stationary] and [trajectory]",
+                ));
+            }
         }
         let s = &self.initial_sigma;
         for (key, v) in [
@@ -238,37 +281,18 @@ impl CovarianceConfig {
             path: String::new(),
             source,
         })?;
-        Ok(match self.states {
-            21 => propagate::<21>(self, ErrorModel::new(imu)),
-            _ => propagate::<15>(self, ErrorModel::new(imu)),
-        })
+        match (self.states, &self.trajectory) {
+            (21, None) => Ok(propagate_stationary::<21>(self, ErrorModel::new(imu))),
+            (_, None) => Ok(propagate_stationary::<15>(self, ErrorModel::new(imu))),
+            (21, Some(tr)) => propagate_along::<21>(self, tr, ErrorModel::new(imu)),
+            (_, Some(tr)) => propagate_along::<15>(self, tr, ErrorModel::new(imu)),
+        }
     }
 }
 
-fn propagate<const N: usize>(cfg: &CovarianceConfig, model: ErrorModel<N>) -> SigmaSeries {
-    let st = &cfg.stationary;
-    let state = NavState {
-        t: 0.0,
-        pos: Geodetic::from_degrees(st.lat_deg, st.lon_deg, st.h_m),
-        v_n: Vector3::zeros(),
-        q_b_n: Euler::from_degrees(st.roll_deg, st.pitch_deg, st.yaw_deg).to_quat(),
-    };
-    let (w_ib_b, f_b) = stationary_rates(&state.pos, &state.q_b_n);
-    let lin = Linearization::new(&state, f_b, w_ib_b);
-    let mut f = model.f(&lin);
-    let mut qc = model.qc(&lin);
-    let vertical = [crate::errstate::POS + 2, crate::errstate::VEL + 2];
-    if cfg.hold_vertical {
-        for r in vertical {
-            for c in 0..N {
-                f[(r, c)] = 0.0;
-                qc[(r, c)] = 0.0;
-                qc[(c, r)] = 0.0;
-            }
-        }
-    }
-    // At rest F is constant, so one Van Loan discretisation is exact for every step.
-    let (phi, qd) = discretize_van_loan(&f, &qc, cfg.step_s);
+/// The initial covariance: the navigation sigmas of the configuration and the datasheet's
+/// sensor states, with the vertical channel zeroed when held.
+fn initial_p<const N: usize>(cfg: &CovarianceConfig, model: &ErrorModel<N>) -> SMatrix<f64, N, N> {
     let mut p: SMatrix<f64, N, N> = model.sensor_p0();
     let s0 = &cfg.initial_sigma;
     let att = s0.attitude_deg.to_vector().map(deg_to_rad);
@@ -282,10 +306,127 @@ fn propagate<const N: usize>(cfg: &CovarianceConfig, model: ErrorModel<N>) -> Si
         }
     }
     if cfg.hold_vertical {
-        for r in vertical {
+        for r in VERTICAL {
             p[(r, r)] = 0.0;
         }
     }
+    p
+}
+
+/// The vertical position and velocity error states.
+const VERTICAL: [usize; 2] = [crate::errstate::POS + 2, crate::errstate::VEL + 2];
+
+/// `F` and `G Q G^T` at `lin`, with the vertical channel removed when held.
+fn model_at<const N: usize>(
+    cfg: &CovarianceConfig,
+    model: &ErrorModel<N>,
+    lin: &Linearization,
+) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>) {
+    let mut f = model.f(lin);
+    let mut qc = model.qc(lin);
+    if cfg.hold_vertical {
+        for r in VERTICAL {
+            for c in 0..N {
+                f[(r, c)] = 0.0;
+                qc[(r, c)] = 0.0;
+                qc[(c, r)] = 0.0;
+            }
+        }
+    }
+    (f, qc)
+}
+
+fn sigmas<const N: usize>(p: &SMatrix<f64, N, N>) -> Vec<f64> {
+    (0..N).map(|i| p[(i, i)].max(0.0).sqrt()).collect()
+}
+
+/// Along a recorded trajectory: `F` at every IMU epoch (true state, IMU output there), the
+/// second-order series per epoch, one output row every `step_s`.
+fn propagate_along<const N: usize>(
+    cfg: &CovarianceConfig,
+    tr: &TrajectorySpec,
+    model: ErrorModel<N>,
+) -> Result<SigmaSeries, AnalysisError> {
+    use crate::formats::{ImuFormatChoice, ImuReader, NavReader, NonFinitePolicy};
+    use crate::imu::{ImuLimits, IncrementBuilder};
+    let truth_path = cfg.base_dir.join(&tr.truth);
+    let imu_path = cfg.base_dir.join(&tr.imu);
+    let truth_name = truth_path.display().to_string();
+    let mut truth = NavReader::open(&truth_path, None)?.peekable();
+    let imu = ImuReader::open(&imu_path, ImuFormatChoice::Auto, NonFinitePolicy::Error)?;
+    let mut builder = IncrementBuilder::new(ImuLimits::default());
+    let mut prop = crate::errstate::CovPropagator::<N>::for_model(&model);
+    let mut p = initial_p(cfg, &model);
+    let mut out = SigmaSeries {
+        states: N,
+        t: Vec::new(),
+        sigma: Vec::new(),
+    };
+    let mut t0 = None;
+    let mut next_out = cfg.step_s;
+    out.t.push(0.0);
+    out.sigma.push(sigmas(&p));
+    for rec in imu {
+        let s = rec?.sample;
+        let t_start = *t0.get_or_insert(s.t);
+        if s.t - t_start > cfg.duration_s + 1e-9 {
+            break;
+        }
+        let Ok(Some(inc)) = builder.push(&s) else {
+            continue;
+        };
+        // The true state at the start of the interval linearises it.
+        let mut state = None;
+        while let Some(Ok(r)) = truth.peek() {
+            if r.row.t_s > inc.t - inc.dt + 1e-6 {
+                break;
+            }
+            state = Some(r.row.to_state());
+            truth.next();
+        }
+        if let Some(Err(_)) = truth.peek() {
+            truth.next().transpose()?;
+        }
+        let Some(state) = state else {
+            return Err(AnalysisError::Mismatch {
+                truth: truth_name,
+                t: inc.t - inc.dt,
+            });
+        };
+        let lin = Linearization::new(&state, inc.f_b(), inc.w_ib_b());
+        let (f, qc) = model_at(cfg, &model, &lin);
+        prop.propagate(&mut p, &f, &qc, inc.dt);
+        let t_rel = inc.t - t_start;
+        if t_rel >= next_out - 1e-6 {
+            out.t.push(t_rel);
+            out.sigma.push(sigmas(&p));
+            next_out += cfg.step_s;
+        }
+    }
+    Ok(out)
+}
+
+fn propagate_stationary<const N: usize>(cfg: &CovarianceConfig, model: ErrorModel<N>) -> SigmaSeries {
+    let st = cfg.stationary.unwrap_or(StationarySpec {
+        lat_deg: 0.0,
+        lon_deg: 0.0,
+        h_m: 0.0,
+        roll_deg: 0.0,
+        pitch_deg: 0.0,
+        yaw_deg: 0.0,
+    });
+    let state = NavState {
+        t: 0.0,
+        pos: Geodetic::from_degrees(st.lat_deg, st.lon_deg, st.h_m),
+        v_n: Vector3::zeros(),
+        q_b_n: Euler::from_degrees(st.roll_deg, st.pitch_deg, st.yaw_deg).to_quat(),
+    };
+    let (w_ib_b, f_b) = stationary_rates(&state.pos, &state.q_b_n);
+    let lin = Linearization::new(&state, f_b, w_ib_b);
+    let (f, qc) = model_at(cfg, &model, &lin);
+    // At rest F is constant, so one Van Loan discretisation is exact for every step.
+    let (phi, qd) = discretize_van_loan(&f, &qc, cfg.step_s);
+    let mut p = initial_p(cfg, &model);
     let steps = (cfg.duration_s / cfg.step_s).round() as usize;
     let mut out = SigmaSeries {
         states: N,
