@@ -136,7 +136,8 @@ fn along_a_recorded_stationary_trajectory_equals_the_stationary_analysis() {
     // Two independent computations: Van Loan with the constant F of the rest state, and the
     // per-epoch series along navd-sim's files of the same rest state (truth and exact rates).
     let dir = tempfile::tempdir().unwrap();
-    let mut sc = navd::sim::Scenario::from_file(std::path::Path::new("config/sim/static.toml")).unwrap();
+    let mut sc =
+        navd::sim::Scenario::from_file(std::path::Path::new("config/sim/static.toml")).unwrap();
     sc.imu.errors_enabled = false;
     sc.segments.truncate(1);
     navd::sim::run_to_dir(&sc, dir.path()).unwrap();
@@ -169,13 +170,25 @@ fn along_a_recorded_stationary_trajectory_equals_the_stationary_analysis() {
         s.euler.yaw.to_degrees()
     );
     let cfg_path = dir.path().join("along.toml");
-    std::fs::write(&cfg_path, text("[trajectory]\ntruth = \"truth.csv\"\nimu = \"imu.csv\"")).unwrap();
-    let along = CovarianceConfig::from_file(&cfg_path).unwrap().run().unwrap();
+    std::fs::write(
+        &cfg_path,
+        text("[trajectory]\ntruth = \"truth.csv\"\nimu = \"imu.csv\""),
+    )
+    .unwrap();
+    let along = CovarianceConfig::from_file(&cfg_path)
+        .unwrap()
+        .run()
+        .unwrap();
     let fixed: CovarianceConfig = toml::from_str(&text(&stationary)).unwrap();
     let fixed = fixed.run().unwrap();
     let (a, b) = (along.sigma.last().unwrap(), fixed.sigma.last().unwrap());
     assert!((along.t.last().unwrap() - fixed.t.last().unwrap()).abs() < 1e-6);
     for i in 0..15 {
-        assert!((a[i] / b[i] - 1.0).abs() < 0.005, "state {i}: {} vs {}", a[i], b[i]);
+        assert!(
+            (a[i] / b[i] - 1.0).abs() < 0.005,
+            "state {i}: {} vs {}",
+            a[i],
+            b[i]
+        );
     }
 }

@@ -406,7 +406,10 @@ fn propagate_along<const N: usize>(
     Ok(out)
 }
 
-fn propagate_stationary<const N: usize>(cfg: &CovarianceConfig, model: ErrorModel<N>) -> SigmaSeries {
+fn propagate_stationary<const N: usize>(
+    cfg: &CovarianceConfig,
+    model: ErrorModel<N>,
+) -> SigmaSeries {
     let st = cfg.stationary.unwrap_or(StationarySpec {
         lat_deg: 0.0,
         lon_deg: 0.0,
