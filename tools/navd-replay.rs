@@ -97,7 +97,12 @@ fn main() -> Result<()> {
 fn run(args: &Args) -> Result<()> {
     let started = Instant::now();
     let cfg = ReplayConfig::load(&args.config)?;
-    let init = cfg.init.nav_state();
+    let Some(init) = cfg.init.map(|i| i.nav_state()) else {
+        anyhow::bail!(
+            "{}: [init] is required for free-inertial replay",
+            args.config.display()
+        );
+    };
     let choice = match args.imu_format {
         ImuFormatArg::Auto => ImuFormatChoice::Auto,
         ImuFormatArg::Csv => ImuFormatChoice::Csv,

@@ -26,6 +26,11 @@ pub struct NominalConfig {
     pub history: usize,
     /// Corrections that may wait for their epoch at once; more are dropped and counted.
     pub queue: usize,
+    /// Decay rates (1/s) of the accelerometer and gyro bias estimates. A Gauss-Markov bias
+    /// reverts to zero, so its estimate must too (`db_hat/dt = -beta b_hat`) for the error
+    /// `b - b_hat` to follow the filter's model `d(db)/dt = -beta db + w`; zero for random
+    /// constants and random walks (see [`crate::errstate::model::bias_decay`]).
+    pub bias_decay: [f64; 2],
 }
 
 impl Default for NominalConfig {
@@ -34,6 +39,7 @@ impl Default for NominalConfig {
             mech: MechKind::Ned,
             history: 1024,
             queue: 64,
+            bias_decay: [0.0, 0.0],
         }
     }
 }
@@ -113,6 +119,13 @@ impl Nominal {
             self.history.pop_front();
         }
         self.history.push_back(*raw);
+        let [beta_a, beta_g] = self.cfg.bias_decay;
+        if beta_a > 0.0 {
+            self.sensors.b_a *= (-beta_a * raw.dt).exp();
+        }
+        if beta_g > 0.0 {
+            self.sensors.b_g *= (-beta_g * raw.dt).exp();
+        }
         let corrected = self.sensors.correct(raw);
         if let Some(m) = self.mech.as_mut() {
             m.step(&corrected);

@@ -45,6 +45,7 @@
 //! on to the next increment's start time. Should the solution ever become non-finite, the
 //! replay stops with [`ReplayError::Diverged`] rather than write it.
 
+pub mod aided;
 pub mod error;
 pub mod navigator;
 pub mod sink;
@@ -52,7 +53,7 @@ pub mod threaded;
 
 pub use error::ReplayError;
 pub use navigator::{FreeInertial, Navigator};
-pub use sink::NavSink;
+pub use sink::{NavSink, Sink};
 pub use threaded::{Threaded, ThreadedSink};
 
 use nalgebra::Vector3;

@@ -5,16 +5,21 @@ use std::io::Write;
 use crate::formats::{NavWriter, WriteError};
 use crate::mech::NavState;
 
-/// A consumer of navigation solutions, one per epoch, in time order.
-pub trait NavSink {
-    /// Takes one solution.
-    fn write(&mut self, s: &NavState) -> Result<(), WriteError>;
+/// A consumer of items (solutions, filtered epochs), one per epoch, in time order.
+pub trait Sink<T> {
+    /// Takes one item.
+    fn write(&mut self, item: &T) -> Result<(), WriteError>;
 
-    /// Called once after the last solution (flushes files).
+    /// Called once after the last item (flushes files).
     fn finish(&mut self) -> Result<(), WriteError>;
 }
 
-impl<W: Write> NavSink for NavWriter<W> {
+/// A consumer of navigation solutions.
+pub trait NavSink: Sink<NavState> {}
+
+impl<S: Sink<NavState> + ?Sized> NavSink for S {}
+
+impl<W: Write> Sink<NavState> for NavWriter<W> {
     #[inline]
     fn write(&mut self, s: &NavState) -> Result<(), WriteError> {
         self.write_state(s)
@@ -25,10 +30,10 @@ impl<W: Write> NavSink for NavWriter<W> {
     }
 }
 
-/// Collects the solutions in memory (tests, analysis).
-impl NavSink for Vec<NavState> {
+/// Collects the items in memory (tests, analysis).
+impl<T: Copy> Sink<T> for Vec<T> {
     #[inline]
-    fn write(&mut self, s: &NavState) -> Result<(), WriteError> {
+    fn write(&mut self, s: &T) -> Result<(), WriteError> {
         self.push(*s);
         Ok(())
     }
@@ -38,9 +43,9 @@ impl NavSink for Vec<NavState> {
     }
 }
 
-impl<S: NavSink + ?Sized> NavSink for &mut S {
+impl<T, S: Sink<T> + ?Sized> Sink<T> for &mut S {
     #[inline]
-    fn write(&mut self, s: &NavState) -> Result<(), WriteError> {
+    fn write(&mut self, s: &T) -> Result<(), WriteError> {
         (**self).write(s)
     }
 

@@ -9,7 +9,7 @@
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
-use super::sink::NavSink;
+use super::sink::Sink;
 use crate::formats::WriteError;
 use crate::mech::NavState;
 
@@ -82,24 +82,24 @@ impl<T> Iterator for Threaded<T> {
     }
 }
 
-/// A [`NavSink`] whose writes happen on a background thread.
+/// A [`Sink`] whose writes happen on a background thread.
 ///
 /// Solutions are collected in batches and handed to the inner sink on its own thread, in
 /// order. A write error of the inner sink stops that thread; it is returned by the next
-/// [`NavSink::write`] that sends a batch, or by [`NavSink::finish`]. Dropping the sink without
+/// [`Sink::write`] that sends a batch, or by [`Sink::finish`]. Dropping the sink without
 /// `finish` still writes everything and waits for the thread (errors are then lost).
 #[derive(Debug)]
-pub struct ThreadedSink<S> {
-    tx: Option<SyncSender<Vec<NavState>>>,
-    batch: Vec<NavState>,
+pub struct ThreadedSink<S, T = NavState> {
+    tx: Option<SyncSender<Vec<T>>>,
+    batch: Vec<T>,
     handle: Option<JoinHandle<Result<S, WriteError>>>,
     inner: Option<S>,
 }
 
-impl<S: NavSink + Send + 'static> ThreadedSink<S> {
+impl<T: Copy + Send + 'static, S: Sink<T> + Send + 'static> ThreadedSink<S, T> {
     /// Starts the writing thread around `inner`.
     pub fn spawn(mut inner: S) -> std::io::Result<Self> {
-        let (tx, rx) = sync_channel::<Vec<NavState>>(IN_FLIGHT);
+        let (tx, rx) = sync_channel::<Vec<T>>(IN_FLIGHT);
         let handle = std::thread::Builder::new()
             .name("navd-writer".into())
             .spawn(move || {
@@ -119,7 +119,7 @@ impl<S: NavSink + Send + 'static> ThreadedSink<S> {
         })
     }
 
-    /// The inner sink, after a successful [`NavSink::finish`].
+    /// The inner sink, after a successful [`Sink::finish`].
     pub fn into_inner(mut self) -> Option<S> {
         self.inner.take()
     }
@@ -156,9 +156,9 @@ impl<S: NavSink + Send + 'static> ThreadedSink<S> {
     }
 }
 
-impl<S: NavSink + Send + 'static> NavSink for ThreadedSink<S> {
+impl<T: Copy + Send + 'static, S: Sink<T> + Send + 'static> Sink<T> for ThreadedSink<S, T> {
     #[inline]
-    fn write(&mut self, s: &NavState) -> Result<(), WriteError> {
+    fn write(&mut self, s: &T) -> Result<(), WriteError> {
         self.batch.push(*s);
         if self.batch.len() >= BATCH {
             self.send()?;
@@ -174,7 +174,7 @@ impl<S: NavSink + Send + 'static> NavSink for ThreadedSink<S> {
     }
 }
 
-impl<S> Drop for ThreadedSink<S> {
+impl<S, T> Drop for ThreadedSink<S, T> {
     fn drop(&mut self) {
         if let Some(tx) = self.tx.take() {
             let batch = std::mem::take(&mut self.batch);
@@ -244,7 +244,7 @@ mod tests {
 
     /// A sink failing at its 5th write.
     struct Failing(usize);
-    impl NavSink for Failing {
+    impl Sink<NavState> for Failing {
         fn write(&mut self, _: &NavState) -> Result<(), WriteError> {
             self.0 += 1;
             if self.0 >= 5 {

@@ -2,6 +2,8 @@
 //! Earth (see `navd::imu::stationary`), and runs of a mechanization on it.
 #![allow(dead_code)]
 
+pub mod aided;
+
 use nalgebra::Vector3;
 use navd::attitude::Euler;
 use navd::earth::Geodetic;

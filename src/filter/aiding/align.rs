@@ -16,7 +16,7 @@
 //! Each start is a [`CorrectionKind::Reset`] at the reference time; the filter proper begins
 //! at the first record in which the nominal navigator shows it applied.
 
-use nalgebra::{SMatrix, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 
 use super::Aiding;
 use super::PhaseKind;
@@ -27,7 +27,7 @@ use crate::align::{
 };
 use crate::attitude::Euler;
 use crate::earth::{earth_rate_n, gravity_n, normal_gravity};
-use crate::errstate::layout::{ATT, POS, VEL};
+use crate::errstate::layout::{ATT, BA, BG, POS, VEL};
 use crate::filter::config::{AidingConfig, HeadingSource};
 use crate::filter::records::{CorrectionKind, EpochRecord};
 use crate::filter::sensors::SensorEstimates;
@@ -53,7 +53,7 @@ pub(super) struct Level {
 #[derive(Debug)]
 pub(super) enum Next<const N: usize> {
     Run(Box<KfState<N>>),
-    AwaitHeading { tilt_sigma: f64 },
+    AwaitHeading { tilt_noise: f64 },
 }
 
 /// Life cycle of the aiding filter.
@@ -63,7 +63,7 @@ pub(super) enum Phase<const N: usize> {
     Placeholder,
     Levelling(Box<Level>),
     AwaitingHeading {
-        tilt_sigma: f64,
+        tilt_noise: f64,
     },
     Resetting {
         id: u64,
@@ -131,6 +131,49 @@ impl<const N: usize> Aiding<N> {
         p
     }
 
+    /// Replaces the tilt part of `p` by what levelling leaves: at the levelling instant the
+    /// tilt cancels the horizontal accelerometer bias, `phi x f_n = c_b_n db_a`, so with
+    /// `f_n = [0, 0, -g]`: `phi_N = (c_b_n db_a)_E / g`, `phi_E = -(c_b_n db_a)_N / g`. The tilt
+    /// is then perfectly correlated with the bias (covariance `T P_bb T^T`, cross term
+    /// `T P_bb`), plus independent noise of one-sigma `noise` (rad). An uncorrelated prior
+    /// would let the filter misread the bias appearing in the first turns as heading error.
+    fn correlate_levelling(
+        &self,
+        p: &mut SMatrix<f64, N, N>,
+        c_b_n: &Matrix3<f64>,
+        g: f64,
+        noise: f64,
+    ) {
+        let mut t = SMatrix::<f64, 2, 3>::zeros();
+        t.row_mut(0).copy_from(&(c_b_n.row(1) / g));
+        t.row_mut(1).copy_from(&(-c_b_n.row(0) / g));
+        let p_bb: Matrix3<f64> = p.fixed_view::<3, 3>(BA, BA).into();
+        let cross = t * p_bb;
+        let tilt = cross * t.transpose() + SMatrix::<f64, 2, 2>::identity() * noise * noise;
+        p.fixed_view_mut::<2, 2>(ATT, ATT).copy_from(&tilt);
+        p.fixed_view_mut::<2, 3>(ATT, BA).copy_from(&cross);
+        p.fixed_view_mut::<3, 2>(BA, ATT)
+            .copy_from(&cross.transpose());
+    }
+
+    /// Likewise for gyrocompassing: the heading error is the east gyro bias over the
+    /// horizontal Earth rate, `phi_D = (c_b_n db_g)_E / (W cos lat)`, plus noise `noise` (rad).
+    fn correlate_gyrocompass(
+        &self,
+        p: &mut SMatrix<f64, N, N>,
+        c_b_n: &Matrix3<f64>,
+        lat: f64,
+        noise: f64,
+    ) {
+        let t = c_b_n.row(1) / (crate::earth::wgs84::OMEGA_IE * lat.cos());
+        let p_bb: Matrix3<f64> = p.fixed_view::<3, 3>(BG, BG).into();
+        let cross = t * p_bb;
+        p[(ATT + 2, ATT + 2)] = (cross * t.transpose())[(0, 0)] + noise * noise;
+        p.fixed_view_mut::<1, 3>(ATT + 2, BG).copy_from(&cross);
+        p.fixed_view_mut::<3, 1>(BG, ATT + 2)
+            .copy_from(&cross.transpose());
+    }
+
     fn reset(&mut self, t_ref: f64, state: NavState, sensors: SensorEstimates, next: Next<N>) {
         let id = self.issue(CorrectionKind::Reset {
             t_ref,
@@ -157,20 +200,24 @@ impl<const N: usize> Aiding<N> {
         let prev = if i > 0 { Some(self.ring[i - 1]) } else { None };
         match std::mem::replace(&mut self.phase, Phase::Placeholder) {
             Phase::Levelling(lv) => self.step_levelling(lv, &rec),
-            Phase::AwaitingHeading { tilt_sigma } => {
-                self.phase = Phase::AwaitingHeading { tilt_sigma };
-                self.step_awaiting_heading(tilt_sigma, &rec, prev.as_ref());
+            Phase::AwaitingHeading { tilt_noise } => {
+                self.phase = Phase::AwaitingHeading { tilt_noise };
+                self.step_awaiting_heading(tilt_noise, &rec, prev.as_ref());
             }
             Phase::Resetting { id, next } => {
                 self.drop_measurements_until(rec.raw.t);
                 if rec.applied >= id {
                     self.phase = match next {
                         Next::Run(mut kf) => {
-                            kf.t_p = rec.raw.t;
+                            // The initial covariance holds at the reference time; carry it
+                            // over the records skipped while the reset was in flight (with
+                            // the reset state's linearisation), so that the correlations the
+                            // motion builds meanwhile (heading with velocity) are not lost.
+                            kf.propagate_to(rec.raw.t, &rec, &self.model, &mut self.prop);
                             kf.last_applied = rec.applied;
                             Phase::Running(kf)
                         }
-                        Next::AwaitHeading { tilt_sigma } => Phase::AwaitingHeading { tilt_sigma },
+                        Next::AwaitHeading { tilt_noise } => Phase::AwaitingHeading { tilt_noise },
                     };
                 } else {
                     self.phase = Phase::Resetting { id, next };
@@ -254,6 +301,8 @@ impl<const N: usize> Aiding<N> {
         let (roll, pitch) = level(&f);
         let g = normal_gravity(fix.pos.lat, fix.pos.h);
         let tilt_sigma = level_sigma(&cfg.imu.accel, g, lv.time);
+        // The part of the levelling error that is not the accelerometer bias.
+        let tilt_noise = cfg.imu.accel.white / lv.time.sqrt() / g;
         let gc_sigma = gyrocompass_sigma(&cfg.imu.gyro, fix.pos.lat, lv.time);
         let heading = match cfg.align.heading {
             HeadingSource::Fixed(y) => Some((y, 1e-3)),
@@ -269,11 +318,19 @@ impl<const N: usize> Aiding<N> {
             let mut state = state_from_fix(&fix, q, &Vector3::zeros(), &cfg);
             state.t = t;
             state.v_n = Vector3::zeros();
-            let p0 = self.p0(
+            let mut p0 = self.p0(
                 fix.sigma_pos_n,
                 Vector3::repeat(0.05),
                 Vector3::new(tilt_sigma, tilt_sigma, yaw_sigma),
             );
+            let c = q.to_rotation_matrix().into_inner();
+            self.correlate_levelling(&mut p0, &c, g, tilt_noise);
+            if !matches!(cfg.align.heading, HeadingSource::Fixed(_)) && lv.heading.is_none() {
+                let gc_noise = cfg.imu.gyro.white
+                    / lv.time.sqrt()
+                    / (crate::earth::wgs84::OMEGA_IE * fix.pos.lat.cos());
+                self.correlate_gyrocompass(&mut p0, &c, fix.pos.lat, gc_noise);
+            }
             self.start_running(t, state, p0, SensorEstimates::default());
         } else if !self.stationary {
             // Moving without a heading: start the nominal levelled and wait for the course.
@@ -292,7 +349,7 @@ impl<const N: usize> Aiding<N> {
                 t,
                 state,
                 SensorEstimates::default(),
-                Next::AwaitHeading { tilt_sigma },
+                Next::AwaitHeading { tilt_noise },
             );
         } else {
             self.phase = Phase::Levelling(lv);
@@ -332,17 +389,18 @@ impl<const N: usize> Aiding<N> {
         let sigma_a = 2f64.sqrt() * v2.sigma_v_n.xy().norm() / dt;
         let tilt = (sigma_a / g).hypot(0.5f64.to_radians());
         let yaw_sigma = (v2.sigma_v_n.xy().norm() / speed).hypot(cfg.align.course_extra_sigma);
-        let p0 = self.p0(
+        let mut p0 = self.p0(
             fix.sigma_pos_n,
             v2.sigma_v_n * 2.0,
-            Vector3::new(tilt, tilt, yaw_sigma),
+            Vector3::new(0.0, 0.0, yaw_sigma),
         );
+        self.correlate_levelling(&mut p0, &q.to_rotation_matrix().into_inner(), g, tilt);
         Some((state, p0))
     }
 
     fn step_awaiting_heading(
         &mut self,
-        tilt_sigma: f64,
+        tilt_noise: f64,
         rec: &EpochRecord,
         prev: Option<&EpochRecord>,
     ) {
@@ -395,11 +453,9 @@ impl<const N: usize> Aiding<N> {
                     Vector3::repeat(5.0),
                 ),
             };
-            let p0 = self.p0(
-                pos_sigma,
-                vel_sigma,
-                Vector3::new(tilt_sigma, tilt_sigma, yaw_sigma),
-            );
+            let mut p0 = self.p0(pos_sigma, vel_sigma, Vector3::new(0.0, 0.0, yaw_sigma));
+            let g = normal_gravity(state.pos.lat, state.pos.h);
+            self.correlate_levelling(&mut p0, &q.to_rotation_matrix().into_inner(), g, tilt_noise);
             self.start_running(t, NavState { t, ..state }, p0, rec.sensors);
             return;
         }

@@ -27,15 +27,35 @@ use crate::attitude::Euler;
 use crate::earth::Geodetic;
 use crate::mech::{MechKind, NavState};
 
+pub mod aiding;
+
 /// The whole replay configuration.
+///
+/// Without `[filter]` the replay is free-inertial and needs `[init]`. With `[filter]` it runs the
+/// aided filter, configured by the other sections ([`aiding`]).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReplayConfig {
-    /// Initial state (section `[init]`, required).
-    pub init: InitConfig,
+    /// Initial state (section `[init]`; required for free-inertial replay and for
+    /// `[alignment] mode = "init"`).
+    pub init: Option<InitConfig>,
     /// Mechanization (section `[mechanization]`, optional).
     #[serde(default)]
     pub mechanization: MechanizationConfig,
+    /// `[filter]`: its presence turns the filter on.
+    pub filter: Option<aiding::FilterSection>,
+    /// `[imu]`.
+    pub imu: Option<aiding::ImuSection>,
+    /// `[vehicle]`.
+    pub vehicle: Option<aiding::VehicleSection>,
+    /// `[gnss]`.
+    pub gnss: Option<aiding::GnssSection>,
+    /// `[zupt]`.
+    pub zupt: Option<aiding::ZuptSection>,
+    /// `[nhc]`.
+    pub nhc: Option<aiding::NhcSection>,
+    /// `[alignment]`.
+    pub alignment: Option<aiding::AlignmentSection>,
 }
 
 /// Section `[init]`: the initial navigation state, in file units.
@@ -91,6 +111,23 @@ pub enum ConfigError {
         #[source]
         source: toml::de::Error,
     },
+    /// A required key is missing.
+    #[error("{file}: {key} is required")]
+    Missing {
+        /// File name as given.
+        file: String,
+        /// Dotted key.
+        key: &'static str,
+    },
+    /// The IMU datasheet values are invalid.
+    #[error("{file}: imu.{source}")]
+    Imu {
+        /// File name as given.
+        file: String,
+        /// The datasheet error.
+        #[source]
+        source: crate::imu::error_model::ErrorSpecError,
+    },
     /// A value is out of its domain.
     #[error("{file}: {key} = {value}: {reason}")]
     Invalid {
@@ -127,8 +164,40 @@ impl ReplayConfig {
         Ok(c)
     }
 
+    /// The filter sections.
+    pub fn aiding_sections(&self) -> aiding::AidingSections<'_> {
+        aiding::AidingSections {
+            filter: self.filter.as_ref(),
+            imu: self.imu.as_ref(),
+            vehicle: self.vehicle.as_ref(),
+            gnss: self.gnss.as_ref(),
+            zupt: self.zupt.as_ref(),
+            nhc: self.nhc.as_ref(),
+            alignment: self.alignment.as_ref(),
+        }
+    }
+
+    /// The checked filter configuration, when `[filter]` is present.
+    pub fn aiding(&self, file: &str) -> Result<Option<aiding::BuiltAiding>, ConfigError> {
+        if self.filter.is_none() {
+            return Ok(None);
+        }
+        let init = self.init.map(|i| i.nav_state());
+        self.aiding_sections().build(init, file).map(Some)
+    }
+
     fn check(&self, file: &str) -> Result<(), ConfigError> {
-        let i = &self.init;
+        if self.filter.is_some() {
+            self.aiding(file)?;
+        } else if self.init.is_none() {
+            return Err(ConfigError::Missing {
+                file: file.to_owned(),
+                key: "init (free-inertial replay; add [filter] for the aided filter)",
+            });
+        }
+        let Some(i) = &self.init else {
+            return Ok(());
+        };
         let invalid = |key, value, reason| ConfigError::Invalid {
             file: file.to_owned(),
             key,
@@ -211,7 +280,7 @@ mod tests {
     fn parses_and_converts_to_si() {
         let c = ReplayConfig::parse(GOOD, "good.toml").unwrap();
         assert_eq!(c.mechanization.frame, MechKind::Tangent);
-        let s = c.init.nav_state();
+        let s = c.init.unwrap().nav_state();
         assert_eq!(s.t, 10.0);
         assert!((s.pos.lat - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
         assert_eq!(s.v_n, nalgebra::Vector3::new(1.0, 2.0, -0.5));

@@ -1,0 +1,213 @@
+//! The aided filter on navd-sim's 15-minute car drive (mid-grade MEMS IMU at 200 Hz, 1 Hz GNSS
+//! with 1.5 m / 2 m / 0.05 m/s noise, lever arm, 50 ms latency), starting at rest with unknown
+//! attitude. Each test states the requirement it checks.
+
+mod common;
+
+use common::aided::{Paired, Run, rms, run_scenario};
+use nalgebra::{SMatrix, SVector};
+use navd::units::STANDARD_GRAVITY;
+
+const DRIVE: &str = "config/sim/drive15.toml";
+const OUTAGE: &str = "config/sim/drive15_outage.toml";
+
+fn nhc(on: bool) -> impl FnOnce(&mut navd::filter::config::AidingConfig, &navd::mech::NavState) {
+    move |c, _| c.nhc.enabled = on
+}
+
+/// Epochs after alignment: the filter running and 60 s of driving (the horizontal
+/// accelerometer biases and the heading become observable with the first manoeuvres).
+fn aligned(run: &Run) -> impl Iterator<Item = &Paired> {
+    let t0 = run.t_move + 60.0;
+    run.epochs
+        .iter()
+        .filter(move |p| p.running() && p.est.t >= t0)
+}
+
+fn report(name: &str, run: &Run) -> (f64, f64, f64) {
+    let h = rms(aligned(run).map(|p| p.error().dr_n.xy().norm()));
+    let rp = rms(aligned(run).flat_map(|p| {
+        let e = p.euler_error_deg();
+        [e[0], e[1]]
+    }));
+    let y = rms(aligned(run).map(|p| p.euler_error_deg()[2]));
+    eprintln!("{name}: horizontal RMS {h:.3} m, roll/pitch RMS {rp:.4} deg, yaw RMS {y:.4} deg");
+    (h, rp, y)
+}
+
+#[test]
+fn car_drive_accuracy_with_nhc_meets_the_requirements() {
+    let run = run_scenario(DRIVE, 15, |_| {}, nhc(true));
+    let (h, rp, y) = report("drive15 + NHC", &run);
+    assert!(h <= 0.7, "horizontal RMS {h}");
+    assert!(rp <= 0.03, "roll/pitch RMS {rp}");
+    assert!(y <= 0.1, "yaw RMS {y}");
+}
+
+#[test]
+fn car_drive_accuracy_without_nhc() {
+    // Without the lateral constraint the heading is observable only in accelerations and
+    // turns; position and tilt still meet the requirements.
+    let run = run_scenario(DRIVE, 15, |_| {}, nhc(false));
+    let (h, rp, y) = report("drive15, GNSS only", &run);
+    assert!(h <= 0.7, "horizontal RMS {h}");
+    assert!(rp <= 0.05, "roll/pitch RMS {rp}");
+    assert!(y <= 0.3, "yaw RMS {y}");
+}
+
+/// The drive with the IMU and GNSS noise seeds `k` and `k + 1` (the scenario's own are 1, 2).
+fn seeded(k: u64) -> impl FnOnce(&mut navd::sim::Scenario) {
+    move |sc| {
+        sc.imu.seed = k;
+        if let Some(g) = sc.gnss.as_mut() {
+            g.seed = k + 1;
+        }
+    }
+}
+
+/// Seeds of the realisations pooled by the statistical tests: one 15-minute run is too short
+/// for a statistic such as "95 % of epochs inside the 95 % bound" (the errors are correlated
+/// over tens of seconds, so a run holds only a few dozen independent samples).
+const SEEDS: [u64; 4] = [1, 3, 5, 7];
+
+#[test]
+fn bias_estimates_stay_within_their_three_sigma_bounds() {
+    let (mut n, mut inside) = (0usize, 0usize);
+    for k in SEEDS {
+        let run = run_scenario(DRIVE, 15, seeded(k), nhc(true));
+        let (mut nk, mut ik) = (0usize, 0usize);
+        for p in aligned(&run) {
+            let est = p.est.sensors;
+            for a in 0..3 {
+                let ea = (est.b_a[a] - p.bias.accel[a]).abs();
+                let eg = (est.b_g[a] - p.bias.gyro[a]).abs();
+                ik += (ea <= 3.0 * p.est.sigma_sensors[a]) as usize;
+                ik += (eg <= 3.0 * p.est.sigma_sensors[3 + a]) as usize;
+                nk += 2;
+            }
+        }
+        eprintln!(
+            "seed {k}: bias components inside 3 sigma {:.2} %",
+            100.0 * ik as f64 / nk as f64
+        );
+        n += nk;
+        inside += ik;
+    }
+    let frac = inside as f64 / n as f64;
+    eprintln!("pooled: {:.2} %", 100.0 * frac);
+    // A Gaussian error is inside 3 sigma 99.7 % of the time.
+    assert!(frac >= 0.99, "{frac}");
+}
+
+/// Normalised estimation error squared of the 9 navigation states with the full covariance.
+fn nees(p: &Paired) -> f64 {
+    let e = p.error();
+    let mut x = SVector::<f64, 9>::zeros();
+    x.fixed_rows_mut::<3>(0).copy_from(&e.dr_n);
+    x.fixed_rows_mut::<3>(3).copy_from(&e.dv_n);
+    x.fixed_rows_mut::<3>(6).copy_from(&e.phi_n);
+    let pinv: SMatrix<f64, 9, 9> = p.est.p_nav.try_inverse().unwrap();
+    (x.transpose() * pinv * x)[(0, 0)]
+}
+
+#[test]
+fn the_filter_is_consistent() {
+    // NEES of the 9 navigation states averaged over the runs within [0.5, 2] x 9, and 95 % of
+    // epochs inside the 95 % chi-square(9) bound (16.92), pooled over the seeds; with and
+    // without NHC.
+    let bound = navd::filter::update::chi2_gate(9, 0.95);
+    for on in [true, false] {
+        let mut values = Vec::new();
+        for k in SEEDS {
+            let run = run_scenario(DRIVE, 15, seeded(k), nhc(on));
+            let v: Vec<f64> = run
+                .epochs
+                .iter()
+                .filter(|p| p.running())
+                .map(nees)
+                .collect();
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let inside = v.iter().filter(|x| **x <= bound).count() as f64 / v.len() as f64;
+            eprintln!(
+                "NHC {on}, seed {k}: NEES mean {mean:.2}, inside the 95 % bound {:.1} %",
+                100.0 * inside
+            );
+            values.extend(v);
+        }
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        let inside = values.iter().filter(|x| **x <= bound).count() as f64 / values.len() as f64;
+        eprintln!(
+            "NHC {on}, pooled: NEES mean {mean:.2} (dimension 9), inside {:.1} %",
+            100.0 * inside
+        );
+        assert!((4.5..=18.0).contains(&mean), "{mean}");
+        assert!(inside >= 0.95, "{inside}");
+    }
+}
+
+#[test]
+fn static_alignment_reaches_the_accelerometer_bias_limit_and_heading_follows_the_motion() {
+    // At rest the tilt and the horizontal accelerometer biases are not separately observable:
+    // levelling leaves pitch error b_x / g and roll error -b_y / g (level attitude). Once the
+    // vehicle turns the filter separates them. The heading comes from the GNSS course and must
+    // be within 1 deg 30 s after the vehicle starts to move.
+    let run = run_scenario(DRIVE, 15, |_| {}, nhc(true));
+    let at = |t: f64| run.epochs.iter().find(|p| p.est.t >= t).unwrap();
+    let rest = at(run.t_move - 1.0);
+    let e = rest.euler_error_deg();
+    let g = STANDARD_GRAVITY;
+    let pitch_limit = (rest.bias.accel.x / g).to_degrees();
+    let roll_limit = (-rest.bias.accel.y / g).to_degrees();
+    eprintln!(
+        "end of the 60 s rest: roll error {:.4} deg (bias limit {roll_limit:.4}), pitch error {:.4} deg (limit {pitch_limit:.4})",
+        e[0], e[1]
+    );
+    assert!((e[0] - roll_limit).abs() < 0.01 && (e[1] - pitch_limit).abs() < 0.01);
+    let moving = at(run.t_move + 30.0);
+    let y = moving.euler_error_deg()[2];
+    eprintln!("heading error 30 s after starting to move: {y:.4} deg");
+    assert!(moving.running() && y.abs() < 1.0);
+    let turned = at(run.t_move + 60.0).euler_error_deg();
+    assert!(
+        turned[0].abs() < 0.05 && turned[1].abs() < 0.05,
+        "{turned:?}"
+    );
+}
+
+#[test]
+fn gnss_outage_while_driving_and_turning() {
+    // 60 s outage from 490 s at 20 m/s through two turns: flagged as coasting, sigmas grow,
+    // the error stays within 15 m (GNSS only) or 5 m (with NHC), and the filter re-converges.
+    for (on, limit) in [(false, 15.0), (true, 5.0)] {
+        let run = run_scenario(OUTAGE, 15, |_| {}, nhc(on));
+        let during: Vec<&Paired> = run
+            .epochs
+            .iter()
+            .filter(|p| p.est.t > 490.0 && p.est.t <= 551.0)
+            .collect();
+        let max = during
+            .iter()
+            .map(|p| p.error().dr_n.xy().norm())
+            .fold(0.0, f64::max);
+        let sigma = |p: &Paired| (p.est.p_nav[(0, 0)] + p.est.p_nav[(1, 1)]).sqrt();
+        let before = run.epochs.iter().find(|p| p.est.t >= 489.0).unwrap();
+        let late = during.iter().rev().find(|p| p.est.t <= 549.5).unwrap();
+        eprintln!(
+            "outage, NHC {on}: max horizontal error {max:.2} m, horizontal sigma {:.2} -> {:.2} m, coasting {:.1} s",
+            sigma(before),
+            sigma(late),
+            late.est.status.coasting_s
+        );
+        assert!(max <= limit, "NHC {on}: {max} m");
+        assert!(!late.est.status.aided && late.est.status.coasting_s > 55.0);
+        assert!(sigma(late) > 3.0 * sigma(before));
+        let after = run
+            .epochs
+            .iter()
+            .filter(|p| p.est.t >= 580.0 && p.est.t <= 600.0);
+        let back = after
+            .map(|p| p.error().dr_n.xy().norm())
+            .fold(0.0, f64::max);
+        assert!(back < 2.0, "re-converged to {back} m");
+    }
+}
