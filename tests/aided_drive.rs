@@ -211,3 +211,33 @@ fn gnss_outage_while_driving_and_turning() {
         assert!(back < 2.0, "re-converged to {back} m");
     }
 }
+
+#[test]
+fn covariance_propagation_at_an_eighth_of_the_imu_rate_changes_nothing() {
+    // Propagating P every 8 IMU epochs (25 Hz) instead of every epoch: the estimates and the
+    // consistency are the same to a fraction of a percent.
+    let stats = |dec: usize| {
+        let run = run_scenario(
+            DRIVE,
+            15,
+            |_| {},
+            move |c, _| {
+                c.nhc.enabled = true;
+                c.cov_decimation = dec;
+            },
+        );
+        let (h, rp, y) = report(&format!("covariance every {dec} epochs"), &run);
+        let v: Vec<f64> = run
+            .epochs
+            .iter()
+            .filter(|p| p.running())
+            .map(nees)
+            .collect();
+        (h, rp, y, v.iter().sum::<f64>() / v.len() as f64)
+    };
+    let a = stats(1);
+    let b = stats(8);
+    for (x, y) in [(a.0, b.0), (a.1, b.1), (a.2, b.2), (a.3, b.3)] {
+        assert!((x / y - 1.0).abs() < 0.01, "{a:?} vs {b:?}");
+    }
+}

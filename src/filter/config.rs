@@ -135,7 +135,7 @@ impl AidingConfig {
             imu_dt,
             horizon_s: 0.5,
             apply_delay_s: 0.02,
-            cov_decimation: 1,
+            cov_decimation: 4,
             c_b_v: Matrix3::identity(),
             align: AlignConfig {
                 given: None,

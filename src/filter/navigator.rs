@@ -61,6 +61,11 @@ impl AnyAiding {
         each!(self, a => a.drain_epochs())
     }
 
+    /// See [`Aiding::drain_epochs_into`].
+    pub fn drain_epochs_into(&mut self, out: &mut Vec<FilteredEpoch>) {
+        each!(self, a => a.drain_epochs_into(out))
+    }
+
     /// See [`Aiding::stats`].
     pub fn stats(&self) -> AidingStats {
         each!(self, a => a.stats())
@@ -123,6 +128,11 @@ impl AidedNavigator {
     /// Filtered epochs produced since the last call (when kept).
     pub fn drain_epochs(&mut self) -> Vec<FilteredEpoch> {
         self.aiding.drain_epochs()
+    }
+
+    /// Moves the filtered epochs produced since the last call to `out`.
+    pub fn drain_epochs_into(&mut self, out: &mut Vec<FilteredEpoch>) {
+        self.aiding.drain_epochs_into(out)
     }
 
     /// Filter counters.

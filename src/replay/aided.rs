@@ -52,6 +52,7 @@ pub fn run_aided<S: Sink<FilteredEpoch>>(
     let mut next_aid = 0;
     let mut epochs = 0u64;
     let mut written = 0u64;
+    let mut out = Vec::with_capacity(1024);
     for rec in imu {
         let rec = rec?;
         let inc = match builder.push(&rec.sample) {
@@ -72,13 +73,15 @@ pub fn run_aided<S: Sink<FilteredEpoch>>(
         }
         nav.step(&inc);
         epochs += 1;
-        for e in nav.drain_epochs() {
+        nav.drain_epochs_into(&mut out);
+        for e in out.drain(..) {
             sink.write(&e)?;
             written += 1;
         }
     }
     nav.finish();
-    for e in nav.drain_epochs() {
+    nav.drain_epochs_into(&mut out);
+    for e in out.drain(..) {
         sink.write(&e)?;
         written += 1;
     }

@@ -52,9 +52,13 @@ impl<const N: usize> Aiding<N> {
     pub(super) fn detect_stationary(&mut self, i: usize) -> bool {
         let t = self.ring[i].raw.t;
         let half = 0.5 * self.cfg.zupt.window_s;
+        // Records are in time order: the window is a contiguous range around `i`.
+        let reach = (half / self.cfg.imu_dt).ceil() as usize + 1;
+        let lo = i.saturating_sub(reach);
+        let hi = (i + reach + 1).min(self.ring.len());
         let window = self
             .ring
-            .iter()
+            .range(lo..hi)
             .filter(move |r| (r.raw.t - t).abs() <= half)
             .map(|r| &r.corrected);
         let stats = window_stats(window, &self.cfg.zupt.detector);

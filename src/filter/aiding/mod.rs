@@ -183,6 +183,8 @@ pub struct Aiding<const N: usize> {
     stationary: bool,
     /// Mean corrected rate over the last detector window (for ZARU).
     window_w_mean: nalgebra::Vector3<f64>,
+    /// Time of the last stationary test.
+    last_detect: f64,
 }
 
 impl<const N: usize> Aiding<N> {
@@ -211,6 +213,7 @@ impl<const N: usize> Aiding<N> {
             last_fix: None,
             stationary: false,
             window_w_mean: nalgebra::Vector3::zeros(),
+            last_detect: f64::NEG_INFINITY,
         }
     }
 
@@ -232,6 +235,14 @@ impl<const N: usize> Aiding<N> {
     /// Takes the filtered epochs produced since the last call.
     pub fn drain_epochs(&mut self) -> Vec<FilteredEpoch> {
         self.epochs.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    /// Moves the filtered epochs produced since the last call to `out` (no allocation once
+    /// both vectors have grown).
+    pub fn drain_epochs_into(&mut self, out: &mut Vec<FilteredEpoch>) {
+        if let Some(e) = self.epochs.as_mut() {
+            out.append(e);
+        }
     }
 
     /// Adds an epoch record from the nominal navigator.
@@ -306,7 +317,13 @@ impl<const N: usize> Aiding<N> {
     fn process(&mut self, i: usize) {
         let rec = self.ring[i];
         let prev = if i > 0 { Some(self.ring[i - 1]) } else { None };
-        self.stationary = self.detect_stationary(i);
+        // The detector runs at every record while aligning, and at the ZUPT rate once running
+        // (its only users then are the ZUPT decision and the status).
+        let running = matches!(self.phase, Phase::Running(_));
+        if !running || rec.raw.t - self.last_detect >= self.cfg.zupt.interval_s - 1e-9 {
+            self.stationary = self.detect_stationary(i);
+            self.last_detect = rec.raw.t;
+        }
         match std::mem::replace(&mut self.phase, Phase::Placeholder) {
             Phase::Running(mut kf) => {
                 self.step_running(&mut kf, i, &rec, prev.as_ref());
@@ -342,15 +359,21 @@ impl<const N: usize> Aiding<N> {
         id
     }
 
-    /// Carries an error vector valid at record `i` to the newest record, with the transition
-    /// matrices of the records in between.
+    /// Carries an error vector valid at record `i` to the newest record, with transition
+    /// matrices over steps of about 50 ms (linearised at each step's first record). The carry
+    /// need only be first-order right: what it misses comes back as the residual of the
+    /// correction and is issued with the next one.
     fn carry_to_newest(&mut self, i: usize, v: &SVector<f64, N>) -> SVector<f64, N> {
+        let chunk = ((0.05 / self.cfg.imu_dt).round() as usize).max(1);
         let mut out = *v;
-        for k in i + 1..self.ring.len() {
-            let r = self.ring[k];
-            let f = self.model.f(&kf::linearization(&r));
-            self.carry.transition(&f, r.raw.dt);
+        let mut k = i + 1;
+        while k < self.ring.len() {
+            let end = (k + chunk).min(self.ring.len());
+            let dt = self.ring[end - 1].raw.t - self.ring[k - 1].raw.t;
+            let f = self.model.f(&kf::linearization(&self.ring[k]));
+            self.carry.transition(&f, dt);
             out = self.carry.phi() * out;
+            k = end;
         }
         out
     }
