@@ -38,6 +38,19 @@ pub enum LineError {
         /// The text of the column.
         text: String,
     },
+    /// A column is a number, but not one the format allows there (a negative standard
+    /// deviation, a correlation beyond one, a flag other than 0 or 1, ...).
+    #[error("column {column} ({name}): `{text}` is not {expected}")]
+    OutOfRange {
+        /// 1-based column index.
+        column: usize,
+        /// Name of the column in the format description.
+        name: &'static str,
+        /// The text of the column.
+        text: String,
+        /// What the column must hold.
+        expected: &'static str,
+    },
     /// The header line is not the one the format requires.
     #[error("header mismatch: expected `{expected}`, found `{found}`")]
     Header {

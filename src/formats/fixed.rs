@@ -105,6 +105,15 @@ pub fn push_fixed(out: &mut Vec<u8>, x: f64, decimals: usize) {
     out.truncate(start + len);
 }
 
+/// Appends the decimal digits of `n` (no sign, no separators).
+#[inline]
+pub fn push_u64(out: &mut Vec<u8>, n: u64) {
+    let count = n.checked_ilog10().map_or(1, |l| l as usize + 1);
+    let mut buf = [0u8; 40];
+    digits_backwards(&mut buf, count, n, count);
+    out.extend_from_slice(&buf[..count]);
+}
+
 /// Appends the shortest decimal that reads back to exactly `x` (ryu; `NaN`, `inf`, `-inf` for
 /// the non-finite values).
 #[inline]
@@ -183,6 +192,15 @@ mod tests {
         assert_eq!(fixed(1e300, 2).parse::<f64>().unwrap(), 1e300);
         assert_eq!(fixed(f64::NAN, 3), "NaN");
         assert_eq!(fixed(f64::INFINITY, 3), "inf");
+    }
+
+    #[test]
+    fn integers_match_std() {
+        for n in [0u64, 1, 9, 10, 99, 100, 12345, 1 << 53, u64::MAX] {
+            let mut v = Vec::new();
+            push_u64(&mut v, n);
+            assert_eq!(String::from_utf8(v).unwrap(), n.to_string());
+        }
     }
 
     #[test]

@@ -4,6 +4,8 @@
 //!
 //! - [`imu`]: `imu.csv` (rates), `imu_increments.csv` and KF-GINS IMU text; streaming
 //!   [`ImuReader`] with format detection, lossless [`ImuWriter`].
+//! - [`filtered`]: the aided replay's filtered CSV (state, covariance as sigmas and
+//!   correlations, sensor-error estimates, status); [`FilteredWriter`], [`FilteredReader`].
 //! - [`nav`]: nav CSV (the `truth.csv` columns) and KF-GINS nav text; [`NavWriter`] with
 //!   fixed decimals, [`NavReader`].
 //! - [`error`]: [`ReadError`] (file, line and reason) and [`WriteError`].
@@ -14,6 +16,7 @@
 //! iteration with an error naming the file, the line and what is wrong.
 
 pub mod error;
+pub mod filtered;
 pub mod fixed;
 pub mod imu;
 pub mod nav;
@@ -21,6 +24,7 @@ mod out;
 pub mod text;
 
 pub use error::{LineError, ReadError, WriteError};
+pub use filtered::{FilteredReader, FilteredRecord, FilteredRow, FilteredWriter, NavBlock};
 pub use imu::{ImuFormat, ImuFormatChoice, ImuReader, ImuRecord, ImuWriter};
 pub use nav::{NavFormat, NavReader, NavRecord, NavRow, NavWriter};
 pub use text::NonFinitePolicy;
