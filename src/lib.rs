@@ -39,6 +39,7 @@
 //! - [`sim`]: the truth simulator behind `navd-sim`.
 //! - [`formats`]: file formats (our CSV, KF-GINS text) and the replay output writers.
 //! - [`replay`]: the offline driver behind `navd-replay`.
+//! - [`eval`]: evaluation against the truth (errors, RMS, NEES) behind `navd-eval`.
 #![warn(missing_docs)]
 
 pub mod align;
@@ -47,6 +48,7 @@ pub mod attitude;
 pub mod config;
 pub mod earth;
 pub mod errstate;
+pub mod eval;
 pub mod filter;
 pub mod formats;
 pub mod gnss;
