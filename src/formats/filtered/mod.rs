@@ -41,19 +41,17 @@
 //! rebuilt block keeps its definiteness unless it is within about 1e-12 of singular), biases to
 //! 1e-9 m/s^2 (0.1 ng) and 1e-12 rad/s (2e-7 deg/h), scale factors to 1e-9 (0.001 ppm).
 
-use std::fs::File;
-use std::io::{BufRead, BufReader, Write};
-use std::path::Path;
+mod read;
+mod write;
 
 use nalgebra::{Matrix3, SMatrix};
 
-use super::error::{LineError, ReadError, WriteError};
-use super::fixed::{push_fixed, push_u64};
 use super::nav::{DECIMALS as NAV_DECIMALS, NavRow};
-use super::out::BufferedOut;
-use super::text::{Lines, NonFinitePolicy, Separator, columns, expect_header, parse_row};
 use crate::filter::aiding::{FilteredEpoch, PhaseKind};
 use crate::units::{deg_to_rad, rad_to_deg};
+
+pub use read::{FilteredReader, FilteredRecord, is_filtered_header};
+pub use write::FilteredWriter;
 
 /// Number of columns of the filtered CSV.
 pub const FILTERED_NCOLS: usize = 57;
@@ -120,7 +118,7 @@ pub const FILTERED_COLUMNS: [&str; FILTERED_NCOLS] = [
 ];
 
 /// First column of each group (indices into [`FILTERED_COLUMNS`]).
-mod col {
+pub(crate) mod col {
     pub const SIGMA: usize = 10;
     pub const CORR: usize = 19;
     pub const BIAS: usize = 28;
@@ -164,7 +162,7 @@ const fn decimals() -> [usize; FILTERED_NCOLS] {
 
 /// What a column may hold (the reader's checks).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Check {
+pub(crate) enum Check {
     /// A finite number.
     Finite,
     /// A standard deviation: `NaN` or a finite number >= 0.
@@ -180,7 +178,7 @@ enum Check {
 }
 
 impl Check {
-    fn of(i: usize) -> Self {
+    pub(crate) fn of(i: usize) -> Self {
         match i {
             0..col::SIGMA => Check::Finite,
             col::SIGMA..col::CORR => Check::Sigma,
@@ -468,203 +466,6 @@ impl FilteredRow {
     }
 }
 
-/// Writes filtered rows as the filtered CSV (header first), with the fixed decimals of
-/// [`DECIMALS`].
-#[derive(Debug)]
-pub struct FilteredWriter<W: Write> {
-    out: BufferedOut<W>,
-}
-
-impl FilteredWriter<File> {
-    /// Creates (or truncates) `path` and writes the header.
-    pub fn create(path: impl AsRef<Path>) -> Result<Self, WriteError> {
-        let path = path.as_ref();
-        let name = path.display().to_string();
-        let f = File::create(path).map_err(|source| WriteError {
-            file: name.clone(),
-            source,
-        })?;
-        Ok(Self::new(f, name))
-    }
-}
-
-impl<W: Write> FilteredWriter<W> {
-    /// A writer to `inner`, named `file` in errors; writes the header.
-    pub fn new(inner: W, file: impl Into<String>) -> Self {
-        let mut out = BufferedOut::new(inner, file);
-        out.buf()
-            .extend_from_slice(FILTERED_COLUMNS.join(",").as_bytes());
-        out.buf().push(b'\n');
-        Self { out }
-    }
-
-    /// Writes one row.
-    #[inline]
-    pub fn write_row(&mut self, r: &FilteredRow) -> Result<(), WriteError> {
-        let v = r.values();
-        let buf = self.out.buf();
-        push_fixed(buf, v[0], DECIMALS[0]);
-        for (x, d) in v[1..].iter().zip(&DECIMALS[1..col::REJECTED]) {
-            buf.push(b',');
-            push_fixed(buf, *x, *d);
-        }
-        buf.push(b',');
-        push_u64(buf, r.rejected);
-        buf.push(b'\n');
-        self.out.row_done()
-    }
-
-    /// Writes the row of one filtered epoch.
-    #[inline]
-    pub fn write_epoch(&mut self, e: &FilteredEpoch) -> Result<(), WriteError> {
-        self.write_row(&FilteredRow::from_epoch(e))
-    }
-
-    /// Writes out everything buffered and flushes.
-    pub fn flush(&mut self) -> Result<(), WriteError> {
-        self.out.flush()
-    }
-
-    /// Flushes and returns the underlying writer.
-    pub fn into_inner(self) -> Result<W, WriteError> {
-        self.out.into_inner()
-    }
-}
-
-/// True when `line` is the filtered CSV header (columns compared after trimming).
-pub fn is_filtered_header(line: &[u8]) -> bool {
-    super::text::is_header(line, &FILTERED_COLUMNS)
-}
-
-/// One filtered row and the line it came from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FilteredRecord {
-    /// 1-based line number in the file.
-    pub line: u64,
-    /// The row.
-    pub row: FilteredRow,
-}
-
-/// Streaming reader of the filtered CSV: an iterator of [`FilteredRecord`]s that stops after
-/// the first error (which names the file, the line and the reason).
-///
-/// Blank and `#` lines are skipped (and counted in line numbers); the header must match
-/// [`FILTERED_COLUMNS`] exactly (after trimming columns); rows must have exactly 57 columns.
-#[derive(Debug)]
-pub struct FilteredReader<R> {
-    lines: Lines<R>,
-    done: bool,
-}
-
-impl FilteredReader<BufReader<File>> {
-    /// Opens `path` and checks its header.
-    pub fn open(path: impl AsRef<Path>) -> Result<Self, ReadError> {
-        let path = path.as_ref();
-        let name = path.display().to_string();
-        let f = File::open(path).map_err(|source| ReadError::Io {
-            file: name.clone(),
-            source,
-        })?;
-        Self::new(BufReader::with_capacity(1 << 16, f), name)
-    }
-}
-
-impl<R: BufRead> FilteredReader<R> {
-    /// A reader of `reader`, named `file` in errors; reads and checks the header.
-    pub fn new(reader: R, file: impl Into<String>) -> Result<Self, ReadError> {
-        let mut lines = Lines::new(reader, file);
-        expect_header(&mut lines, &[&FILTERED_COLUMNS])?;
-        Ok(Self { lines, done: false })
-    }
-
-    fn parse_current(&self) -> Result<FilteredRecord, ReadError> {
-        let line = self.lines.line();
-        let (v, _) = parse_row::<{ FILTERED_NCOLS - 1 }>(
-            line,
-            Separator::Comma,
-            FILTERED_COLUMNS[..FILTERED_NCOLS - 1]
-                .try_into()
-                .expect("56 names"),
-            Some(FILTERED_NCOLS),
-            NonFinitePolicy::Pass,
-        )
-        .map_err(|e| self.lines.error(e))?;
-        // The column count is checked: the last column follows the last comma.
-        let last = line
-            .rsplit(|&b| b == b',')
-            .next()
-            .unwrap_or_default()
-            .trim_ascii();
-        let column_text = |i: usize| {
-            let t = columns(line, Separator::Comma).nth(i).unwrap_or_default();
-            String::from_utf8_lossy(t).into_owned()
-        };
-        let rejected = parse_count(last).ok_or_else(|| {
-            self.lines.error(LineError::OutOfRange {
-                column: FILTERED_NCOLS,
-                name: FILTERED_COLUMNS[col::REJECTED],
-                text: column_text(col::REJECTED),
-                expected: "a count (an integer >= 0)",
-            })
-        })?;
-        let row = FilteredRow::from_values(&v, rejected).map_err(|(i, expected)| {
-            let (column, name, text) = (i + 1, FILTERED_COLUMNS[i], column_text(i));
-            self.lines.error(if Check::of(i) == Check::Finite {
-                LineError::NonFinite { column, name, text }
-            } else {
-                LineError::OutOfRange {
-                    column,
-                    name,
-                    text,
-                    expected,
-                }
-            })
-        })?;
-        Ok(FilteredRecord {
-            line: self.lines.line_no(),
-            row,
-        })
-    }
-}
-
-/// A decimal integer of at most 20 digits that fits a `u64` (an optional leading `+` aside,
-/// digits only).
-fn parse_count(text: &[u8]) -> Option<u64> {
-    let digits = text.strip_prefix(b"+").unwrap_or(text);
-    if digits.is_empty() || digits.len() > 20 || !digits.iter().all(u8::is_ascii_digit) {
-        return None;
-    }
-    digits.iter().try_fold(0u64, |n, d| {
-        n.checked_mul(10)?.checked_add(u64::from(d - b'0'))
-    })
-}
-
-impl<R: BufRead> Iterator for FilteredReader<R> {
-    type Item = Result<FilteredRecord, ReadError>;
-
-    fn next(&mut self) -> Option<Self::Item> {
-        if self.done {
-            return None;
-        }
-        match self.lines.advance() {
-            Ok(true) => {}
-            Ok(false) => {
-                self.done = true;
-                return None;
-            }
-            Err(e) => {
-                self.done = true;
-                return Some(Err(e));
-            }
-        }
-        let r = self.parse_current();
-        self.done = r.is_err();
-        Some(r)
-    }
-}
-
-impl<R: BufRead> std::iter::FusedIterator for FilteredReader<R> {}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -699,16 +500,6 @@ mod tests {
                 name.starts_with("corr_"),
                 "{name}"
             );
-        }
-    }
-
-    #[test]
-    fn counts_are_exact_integers() {
-        assert_eq!(parse_count(b"18446744073709551615"), Some(u64::MAX));
-        assert_eq!(parse_count(b"18446744073709551616"), None);
-        assert_eq!(parse_count(b"+7"), Some(7));
-        for bad in [&b""[..], b"-1", b"1.0", b"1e3", b"x"] {
-            assert_eq!(parse_count(bad), None);
         }
     }
 
