@@ -13,4 +13,5 @@ pub mod navigator;
 pub mod nominal;
 pub mod records;
 pub mod sensors;
+pub mod smoother;
 pub mod update;

@@ -71,6 +71,16 @@ impl AnyAiding {
         each!(self, a => a.stats())
     }
 
+    /// See [`Aiding::enable_smoothing`].
+    pub fn enable_smoothing(&mut self) {
+        each!(self, a => a.enable_smoothing())
+    }
+
+    /// See [`Aiding::smooth`].
+    pub fn smooth(&self, epochs: &mut [FilteredEpoch]) {
+        each!(self, a => a.smooth(epochs))
+    }
+
     /// See [`Aiding::phase`].
     pub fn phase(&self) -> PhaseKind {
         each!(self, a => a.phase())
@@ -143,6 +153,16 @@ impl AidedNavigator {
     /// Nominal counters.
     pub fn nominal_stats(&self) -> NominalStats {
         self.nominal.stats()
+    }
+
+    /// Keeps the forward-pass log for [`Self::smooth`]; call before the first step.
+    pub fn enable_smoothing(&mut self) {
+        self.aiding.enable_smoothing();
+    }
+
+    /// Smooths this run's filtered epochs (after [`Self::finish`]).
+    pub fn smooth(&self, epochs: &mut [FilteredEpoch]) {
+        self.aiding.smooth(epochs);
     }
 
     /// Filter phase.

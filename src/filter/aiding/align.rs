@@ -192,6 +192,11 @@ impl<const N: usize> Aiding<N> {
     ) {
         let mut kf = KfState::new(p0, t_ref, 0);
         kf.last_gnss_accept = t_ref;
+        if self.smooth {
+            kf.log = Some(Box::new(crate::filter::smoother::SmootherLog::new(
+                t_ref, p0,
+            )));
+        }
         self.reset(t_ref, state, sensors, Next::Run(Box::new(kf)));
     }
 

@@ -39,6 +39,8 @@ pub(super) struct KfState<const N: usize> {
     pub last_nhc: f64,
     /// An update happened since the last correction was issued.
     pub updated: bool,
+    /// The forward-pass log for the smoother, when smoothing.
+    pub log: Option<Box<crate::filter::smoother::SmootherLog<N>>>,
 }
 
 /// The linearisation point of a record: its nominal state and corrected IMU output.
@@ -61,6 +63,7 @@ impl<const N: usize> KfState<N> {
             last_zupt: f64::NEG_INFINITY,
             last_nhc: f64::NEG_INFINITY,
             updated: false,
+            log: None,
         }
     }
 
@@ -88,6 +91,9 @@ impl<const N: usize> KfState<N> {
         let qc = model.qc(&l);
         prop.propagate(&mut self.p, &f, &qc, dt);
         let phi = prop.phi();
+        if let Some(log) = self.log.as_mut() {
+            log.propagated(phi);
+        }
         self.dx = phi * self.dx;
         self.residual = phi * self.residual;
         for c in self.inflight.iter_mut() {
@@ -101,9 +107,14 @@ impl<const N: usize> KfState<N> {
     pub fn fuse<const M: usize>(&mut self, inn: &Innovation<M, N>, gate: f64) -> UpdateOutcome {
         let pend = self.pending();
         let mut work = self.dx + pend;
+        let p_before = self.log.as_ref().map(|_| self.p);
         let out = kalman_update(&mut self.p, &mut work, inn, gate);
         if let UpdateOutcome::Accepted { .. } = out {
-            self.dx = work - pend;
+            let new_dx = work - pend;
+            if let (Some(log), Some(pb)) = (self.log.as_mut(), p_before) {
+                log.updated(self.t_p, &pb, &self.p, &(new_dx - self.dx));
+            }
+            self.dx = new_dx;
             self.updated = true;
         }
         out

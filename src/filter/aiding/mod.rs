@@ -185,6 +185,8 @@ pub struct Aiding<const N: usize> {
     window_w_mean: nalgebra::Vector3<f64>,
     /// Time of the last stationary test.
     last_detect: f64,
+    /// Keep the forward-pass log for the smoother.
+    smooth: bool,
 }
 
 impl<const N: usize> Aiding<N> {
@@ -214,6 +216,24 @@ impl<const N: usize> Aiding<N> {
             stationary: false,
             window_w_mean: nalgebra::Vector3::zeros(),
             last_detect: f64::NEG_INFINITY,
+            smooth: false,
+        }
+    }
+
+    /// Logs the forward pass for [`Self::smooth`] (set before the filter starts; memory grows
+    /// with the run, see [`crate::filter::smoother`]).
+    pub fn enable_smoothing(&mut self) {
+        self.smooth = true;
+    }
+
+    /// Smooths `epochs` (this run's filtered epochs, after [`Self::finish`]) with the
+    /// Rauch-Tung-Striebel backward pass. Without a log (smoothing not enabled, or the
+    /// filter never ran) the epochs are left as they are.
+    pub fn smooth(&self, epochs: &mut [FilteredEpoch]) {
+        if let Phase::Running(kf) = &self.phase {
+            if let Some(log) = kf.log.as_ref() {
+                log.smooth(epochs);
+            }
         }
     }
 
