@@ -83,6 +83,15 @@ pub fn ratio_to_ppm(x: f64) -> f64 {
     x * 1e6
 }
 
+/// Metres in one international nautical mile (exact, by definition).
+pub const METRES_PER_NAUTICAL_MILE: f64 = 1852.0;
+
+/// Speed in knots (nautical miles per hour, the NMEA 0183 unit) to m/s.
+#[inline]
+pub fn knots_to_m_per_s(x: f64) -> f64 {
+    x * METRES_PER_NAUTICAL_MILE / 3600.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,5 +115,12 @@ mod tests {
         assert!((m_per_s2_to_mg(mg_to_m_per_s2(2.0)) - 2.0).abs() < 1e-12);
         assert!((rad_per_s_to_deg_per_h(deg_per_h_to_rad_per_s(5.0)) - 5.0).abs() < 1e-12);
         assert!((ratio_to_ppm(ppm_to_ratio(300.0)) - 300.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn knot_is_a_nautical_mile_per_hour() {
+        // 3600 knots cover 1852 m each second; 1 knot is about 0.514444 m/s.
+        assert_eq!(knots_to_m_per_s(3600.0), 1852.0);
+        assert!((knots_to_m_per_s(1.0) - 0.514_444).abs() < 1e-6);
     }
 }
