@@ -31,6 +31,7 @@ use nalgebra::Vector3;
 use super::error::{ReadError, WriteError};
 use super::fixed::push_shortest;
 use super::out::BufferedOut;
+use super::skip::{SkippedLines, absorb};
 use super::text::{Lines, NonFinitePolicy, Separator, columns, is_header, parse_f64, parse_row};
 use crate::imu::{ImuSample, SampleKind};
 
@@ -135,6 +136,9 @@ pub struct ImuReader<R> {
     /// The current line is a data line not yet returned (after format detection).
     pending: bool,
     done: bool,
+    /// Skip malformed lines instead of stopping ([`ImuReader::with_lenient`]).
+    lenient: bool,
+    skipped: SkippedLines,
 }
 
 impl ImuReader<BufReader<File>> {
@@ -197,7 +201,22 @@ impl<R: BufRead> ImuReader<R> {
             kfgins_columns: None,
             pending,
             done: false,
+            lenient: false,
+            skipped: SkippedLines::new(),
         })
+    }
+
+    /// Lenient mode (see [`super::skip`]): with `true`, a malformed data line is skipped and
+    /// counted in [`ImuReader::skipped`] instead of ending the iteration. The default is strict.
+    /// Errors of the header or of format detection (met by the constructor) are not affected.
+    pub fn with_lenient(mut self, lenient: bool) -> Self {
+        self.lenient = lenient;
+        self
+    }
+
+    /// The lines skipped so far in lenient mode.
+    pub fn skipped(&self) -> &SkippedLines {
+        &self.skipped
     }
 
     /// The format being read.
@@ -299,9 +318,39 @@ impl<R: BufRead> Iterator for ImuReader<R> {
             }
         }
         self.pending = false;
-        let r = self.parse_current();
-        self.done = r.is_err();
-        Some(r)
+        match self.parse_current() {
+            Ok(rec) => Some(Ok(rec)),
+            Err(e) => self.failed(e),
+        }
+    }
+}
+
+impl<R: BufRead> ImuReader<R> {
+    /// After a line failed: in lenient mode skip it and go on, else stop with its error.
+    #[cold]
+    fn failed(&mut self, e: ReadError) -> Option<Result<ImuRecord, ReadError>> {
+        let mut e = e;
+        loop {
+            if let Some(e) = absorb(e, self.lenient, &mut self.skipped) {
+                self.done = true;
+                return Some(Err(e));
+            }
+            match self.lines.advance() {
+                Ok(true) => {}
+                Ok(false) => {
+                    self.done = true;
+                    return None;
+                }
+                Err(io) => {
+                    e = io;
+                    continue;
+                }
+            }
+            match self.parse_current() {
+                Ok(rec) => return Some(Ok(rec)),
+                Err(next) => e = next,
+            }
+        }
     }
 }
 

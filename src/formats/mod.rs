@@ -11,16 +11,19 @@
 //!
 //! Readers are iterators that read one line at a time into a reused buffer: memory use does not
 //! depend on the file size and nothing is allocated per line. A malformed line ends the
-//! iteration with an error naming the file, the line and what is wrong.
+//! iteration with an error naming the file, the line and what is wrong; in lenient mode
+//! ([`skip`]) it is skipped and counted instead.
 
 pub mod error;
 pub mod fixed;
 pub mod imu;
 pub mod nav;
 mod out;
+pub mod skip;
 pub mod text;
 
 pub use error::{LineError, ReadError, WriteError};
 pub use imu::{ImuFormat, ImuFormatChoice, ImuReader, ImuRecord, ImuWriter};
 pub use nav::{NavFormat, NavReader, NavRecord, NavRow, NavWriter};
+pub use skip::SkippedLines;
 pub use text::NonFinitePolicy;

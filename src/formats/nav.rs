@@ -28,6 +28,7 @@ use nalgebra::Vector3;
 use super::error::{ReadError, WriteError};
 use super::fixed::push_fixed;
 use super::out::BufferedOut;
+use super::skip::{SkippedLines, absorb};
 use super::text::{
     Lines, NonFinitePolicy, Separator, columns, expect_header, is_header, parse_row,
 };
@@ -255,6 +256,9 @@ pub struct NavReader<R> {
     non_finite: NonFinitePolicy,
     pending: bool,
     done: bool,
+    /// Skip malformed lines instead of stopping ([`NavReader::with_lenient`]).
+    lenient: bool,
+    skipped: SkippedLines,
 }
 
 impl NavReader<BufReader<File>> {
@@ -318,7 +322,22 @@ impl<R: BufRead> NavReader<R> {
             non_finite: NonFinitePolicy::Error,
             pending,
             done: false,
+            lenient: false,
+            skipped: SkippedLines::new(),
         })
+    }
+
+    /// Lenient mode (see [`super::skip`]): with `true`, a malformed row is skipped and counted
+    /// in [`NavReader::skipped`] instead of ending the iteration. The default is strict. Errors
+    /// of the header or of format detection (met by the constructor) are not affected.
+    pub fn with_lenient(mut self, lenient: bool) -> Self {
+        self.lenient = lenient;
+        self
+    }
+
+    /// The lines skipped so far in lenient mode.
+    pub fn skipped(&self) -> &SkippedLines {
+        &self.skipped
     }
 
     /// The format being read.
@@ -388,9 +407,39 @@ impl<R: BufRead> Iterator for NavReader<R> {
             }
         }
         self.pending = false;
-        let r = self.parse_current();
-        self.done = r.is_err();
-        Some(r)
+        match self.parse_current() {
+            Ok(rec) => Some(Ok(rec)),
+            Err(e) => self.failed(e),
+        }
+    }
+}
+
+impl<R: BufRead> NavReader<R> {
+    /// After a line failed: in lenient mode skip it and go on, else stop with its error.
+    #[cold]
+    fn failed(&mut self, e: ReadError) -> Option<Result<NavRecord, ReadError>> {
+        let mut e = e;
+        loop {
+            if let Some(e) = absorb(e, self.lenient, &mut self.skipped) {
+                self.done = true;
+                return Some(Err(e));
+            }
+            match self.lines.advance() {
+                Ok(true) => {}
+                Ok(false) => {
+                    self.done = true;
+                    return None;
+                }
+                Err(io) => {
+                    e = io;
+                    continue;
+                }
+            }
+            match self.parse_current() {
+                Ok(rec) => return Some(Ok(rec)),
+                Err(next) => e = next,
+            }
+        }
     }
 }
 
