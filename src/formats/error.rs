@@ -46,6 +46,40 @@ pub enum LineError {
         /// The header found in the file.
         found: String,
     },
+    /// A column holds text that is not a valid value of its kind (a date, a time, a quality
+    /// code, a sign convention).
+    #[error("column {column} ({name}): `{text}` {reason}")]
+    BadField {
+        /// 1-based column index (whitespace-separated token of the line).
+        column: usize,
+        /// Name of the column.
+        name: &'static str,
+        /// The text of the column.
+        text: String,
+        /// What is wrong with it ("is not a date YYYY/MM/DD", ...).
+        reason: &'static str,
+    },
+    /// The numbers of a line parse but do not make a usable GNSS fix (a sigma that is not
+    /// positive, a latitude beyond 90 degrees, an arrival before the measurement, ...).
+    #[error("invalid fix: {0}")]
+    InvalidFix(String),
+    /// A header is understood but describes data this reader does not support (an ENU baseline
+    /// or geoid heights in an RTKLIB file, ...), or does not name the columns.
+    #[error("unsupported header: {0}")]
+    UnsupportedHeader(String),
+    /// An NMEA 0183 line is not a well-formed sentence (no `$`, no `*hh` checksum, non-ASCII
+    /// bytes), or the `nmea` crate cannot parse it.
+    #[error("NMEA: {0}")]
+    Nmea(String),
+    /// The checksum of an NMEA sentence (XOR of the bytes between `$` and `*`) is not the one
+    /// written after the `*`.
+    #[error("NMEA checksum mismatch: computed {computed:02X}, sentence says {found:02X}")]
+    Checksum {
+        /// XOR of the sentence body.
+        computed: u8,
+        /// The two hex digits after `*`.
+        found: u8,
+    },
 }
 
 /// A file could not be read, or its content is not of the expected format.
@@ -60,7 +94,8 @@ pub enum ReadError {
         #[source]
         source: std::io::Error,
     },
-    /// A line is malformed; reading stops there.
+    /// A line is malformed; reading stops there (a lenient reader skips and counts it instead,
+    /// see [`super::skip`]).
     #[error("{file}:{line}: {reason}")]
     Line {
         /// File name as given.
@@ -91,6 +126,31 @@ pub enum ReadError {
         line: u64,
         /// Minimum column count of a KF-GINS row of this kind.
         min_columns: usize,
+    },
+    /// GNSS format auto-detection did not recognise the first content line.
+    #[error(
+        "{file}:{line}: cannot tell the GNSS format: the first line is neither the gnss.csv \
+         header, a KF-GINS GNSS row (7 or 13 numbers), an RTKLIB `%` header line nor an NMEA \
+         sentence (`$`)"
+    )]
+    UnknownGnssFormat {
+        /// File name as given.
+        file: String,
+        /// 1-based line number of the first content line.
+        line: u64,
+    },
+    /// NMEA epochs cannot be dated: no RMC sentence gave the date and no date was configured.
+    #[error(
+        "{file}:{line}: NMEA epochs from this line on have no date: no RMC sentence gave one \
+         (within {epochs} epochs or before the end of the file); configure the date of the log"
+    )]
+    NoDate {
+        /// File name as given.
+        file: String,
+        /// 1-based line of the first undated epoch.
+        line: u64,
+        /// Number of undated epochs held when reading gave up.
+        epochs: usize,
     },
 }
 

@@ -1,11 +1,14 @@
 //! File formats shared by `navd-sim`, `navd-replay` and `navd-eval`: readers and writers of
 //! IMU files (our CSV and KF-GINS text) and navigation-solution files (nav CSV and KF-GINS nav
-//! text).
+//! text), and readers of GNSS solutions.
 //!
 //! - [`imu`]: `imu.csv` (rates), `imu_increments.csv` and KF-GINS IMU text; streaming
 //!   [`ImuReader`] with format detection, lossless [`ImuWriter`].
 //! - [`nav`]: nav CSV (the `truth.csv` columns) and KF-GINS nav text; [`NavWriter`] with
 //!   fixed decimals, [`NavReader`].
+//! - [`gnss`]: GNSS fixes from our `gnss.csv`, KF-GINS GNSS text, RTKLIB `.pos` and NMEA 0183
+//!   logs; streaming [`GnssReader`] with format detection and [`GnssReadOptions`].
+//! - [`skip`]: lenient mode shared by the readers (malformed lines skipped and counted).
 //! - [`error`]: [`ReadError`] (file, line and reason) and [`WriteError`].
 //! - [`text`]: the line machinery under every reader; [`fixed`]: number formatting.
 //!
@@ -16,6 +19,7 @@
 
 pub mod error;
 pub mod fixed;
+pub mod gnss;
 pub mod imu;
 pub mod nav;
 mod out;
@@ -23,6 +27,9 @@ pub mod skip;
 pub mod text;
 
 pub use error::{LineError, ReadError, WriteError};
+pub use gnss::{
+    GnssFormat, GnssFormatChoice, GnssReadOptions, GnssReader, GnssRecord, GnssStats, NmeaOptions,
+};
 pub use imu::{ImuFormat, ImuFormatChoice, ImuReader, ImuRecord, ImuWriter};
 pub use nav::{NavFormat, NavReader, NavRecord, NavRow, NavWriter};
 pub use skip::SkippedLines;
