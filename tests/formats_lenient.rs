@@ -34,11 +34,17 @@ fn imu_csv_bad_rows_stop_strict_and_are_skipped_lenient() {
     let items: Vec<_> = imu(&text, ImuFormatChoice::Auto, false).collect();
     assert_eq!(items.len(), 2);
     let e = items[1].as_ref().unwrap_err();
-    assert_eq!(e.to_string(), "imu.txt:3: column 3 (dtheta_y_rad): `x` is not a number");
+    assert_eq!(
+        e.to_string(),
+        "imu.txt:3: column 3 (dtheta_y_rad): `x` is not a number"
+    );
     // Lenient: the good rows only, three skips counted with their lines.
     let mut r = imu(&text, ImuFormatChoice::Auto, true);
     let got: Vec<ImuRecord> = r.by_ref().map(Result::unwrap).collect();
-    assert_eq!(got.iter().map(|s| s.line).collect::<Vec<_>>(), vec![2, 4, 7]);
+    assert_eq!(
+        got.iter().map(|s| s.line).collect::<Vec<_>>(),
+        vec![2, 4, 7]
+    );
     assert_eq!(
         got.iter().map(|s| s.sample.t).collect::<Vec<_>>(),
         vec![0.01, 0.03, 0.06]
@@ -88,7 +94,10 @@ fn lenient_mode_does_not_forgive_a_wrong_header() {
     )
     .map(|r| r.with_lenient(true))
     .unwrap_err();
-    assert!(e.to_string().starts_with("imu.csv:1: header mismatch"), "{e}");
+    assert!(
+        e.to_string().starts_with("imu.csv:1: header mismatch"),
+        "{e}"
+    );
 }
 
 #[test]
