@@ -47,6 +47,9 @@ use nmea::sentences::FaaMode;
 use nmea::sentences::FixType;
 use nmea::sentences::rmc::{RmcNavigationStatus, RmcStatusOfFix};
 
+mod frame;
+
+use self::frame::{Sentence, decimal, frame, nmea_err};
 use super::GnssStats;
 use super::fix::{RawFix, RawTime};
 use super::time::GpsTime;
@@ -172,67 +175,6 @@ impl Epoch {
 
 fn seconds_of_day(t: NaiveTime) -> f64 {
     f64::from(t.num_seconds_from_midnight()) + f64::from(t.nanosecond()) * 1e-9
-}
-
-/// The `f64` of the shortest decimal of `x`.
-fn decimal(x: f32) -> f64 {
-    let mut b = ryu::Buffer::new();
-    b.format(x).parse().unwrap_or(f64::from(x))
-}
-
-/// A framed and checksummed sentence: the text to parse, or another type to ignore.
-enum Sentence<'a> {
-    Read(&'a str),
-    Other,
-}
-
-const READ_TYPES: [&[u8; 3]; 4] = [b"GGA", b"RMC", b"GST", b"VTG"];
-
-fn nmea_err(msg: impl Into<String>) -> LineError {
-    LineError::Nmea(msg.into())
-}
-
-fn hex(b: u8) -> Option<u8> {
-    (b as char).to_digit(16).map(|d| d as u8)
-}
-
-/// Checks the framing and checksum of one line.
-fn frame(line: &[u8]) -> Result<Sentence<'_>, LineError> {
-    let s = line.trim_ascii();
-    if !s.is_ascii() {
-        return Err(nmea_err("non-ASCII bytes in the sentence"));
-    }
-    if !matches!(s.first(), Some(b'$' | b'!')) {
-        return Err(nmea_err("not a sentence: does not start with `$`"));
-    }
-    let Some(star) = s.iter().position(|&b| b == b'*') else {
-        return Err(nmea_err("no `*hh` checksum"));
-    };
-    let (Some(h), Some(l), 3) = (
-        s.get(star + 1).copied().and_then(hex),
-        s.get(star + 2).copied().and_then(hex),
-        s.len() - star,
-    ) else {
-        return Err(nmea_err(
-            "the sentence must end with `*` and two hex digits",
-        ));
-    };
-    let found = (h << 4) | l;
-    let computed = s[1..star].iter().fold(0u8, |c, b| c ^ b);
-    if computed != found {
-        return Err(LineError::Checksum { computed, found });
-    }
-    let address = s[1..star].split(|&b| b == b',').next().unwrap_or(&[]);
-    let wanted = address.len() == 5
-        && s[0] == b'$'
-        && address[0] != b'P'
-        && READ_TYPES.iter().any(|t| &address[2..] == *t);
-    if !wanted {
-        return Ok(Sentence::Other);
-    }
-    // ASCII was checked, so this is valid UTF-8.
-    let text = std::str::from_utf8(s).map_err(|_| nmea_err("not UTF-8"))?;
-    Ok(Sentence::Read(text))
 }
 
 /// Groups sentences into epochs and epochs into fixes.
