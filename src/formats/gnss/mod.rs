@@ -23,7 +23,7 @@
 //!
 //! **Validity.** Every fix returned passes [`crate::gnss::GnssFix::is_valid`] (and has a height
 //! below 1e7 m in magnitude, as [`crate::measurements::Aid::is_valid`] requires); a line whose
-//! values do not make such a fix is malformed ([`LineError::InvalidFix`]). Solutions a file marks
+//! values do not make such a fix is malformed ([`crate::formats::LineError::InvalidFix`]). Solutions a file marks
 //! as unusable (RTKLIB quality 0, NMEA invalid fixes) are not errors: they are skipped and counted
 //! in [`GnssStats`].
 //!
