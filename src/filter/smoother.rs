@@ -106,7 +106,7 @@ impl<const N: usize> SmootherLog<N> {
             let g = &self.grid[j];
             let prev = &self.grid[j - 1];
             let (e_j, ps_j) = out[j];
-            let Some(inv) = g.p_prior.clone().try_inverse() else {
+            let Some(inv) = g.p_prior.try_inverse() else {
                 out[j - 1] = (SVector::zeros(), prev.p_post);
                 continue;
             };
