@@ -241,3 +241,42 @@ fn covariance_propagation_at_an_eighth_of_the_imu_rate_changes_nothing() {
         assert!((x / y - 1.0).abs() < 0.01, "{a:?} vs {b:?}");
     }
 }
+
+#[test]
+fn the_smoother_reduces_the_errors_most_where_the_filter_coasted() {
+    // RTS uses the measurements after each epoch as well: its errors are smaller everywhere,
+    // and much smaller inside a GNSS outage, where the filter only had the past.
+    let mut run = run_scenario(OUTAGE, 15, |_| {}, nhc(false));
+    let filtered: Vec<Paired> = run.epochs.clone();
+    // Re-run with the smoother's log kept and smooth the epochs.
+    let smoothed = common::aided::run_scenario_smoothed(OUTAGE, 15, |_| {}, nhc(false));
+    run.epochs = smoothed;
+    let window = |v: &[Paired], a: f64, b: f64| -> f64 {
+        v.iter()
+            .filter(|p| p.running() && p.est.t > a && p.est.t <= b)
+            .map(|p| p.error().dr_n.xy().norm())
+            .fold(0.0, f64::max)
+    };
+    let f_out = window(&filtered, 490.0, 551.0);
+    let s_out = window(&run.epochs, 490.0, 551.0);
+    let f_rms = rms(aligned_of(&filtered, run.t_move).map(|p| p.error().dr_n.xy().norm()));
+    let s_rms = rms(aligned_of(&run.epochs, run.t_move).map(|p| p.error().dr_n.xy().norm()));
+    eprintln!(
+        "outage max horizontal: filtered {f_out:.2} m, smoothed {s_out:.2} m; RMS {f_rms:.3} -> {s_rms:.3} m"
+    );
+    assert!(s_out < 0.5 * f_out, "{s_out} vs {f_out}");
+    assert!(s_rms < f_rms);
+    // The smoothed covariance is never larger than the filtered one.
+    for (f, s) in filtered
+        .iter()
+        .zip(&run.epochs)
+        .filter(|(f, _)| f.running())
+    {
+        assert!(s.est.p_nav[(0, 0)] <= f.est.p_nav[(0, 0)] * (1.0 + 1e-9) + 1e-12);
+    }
+}
+
+fn aligned_of(v: &[Paired], t_move: f64) -> impl Iterator<Item = &Paired> {
+    v.iter()
+        .filter(move |p| p.running() && p.est.t >= t_move + 60.0)
+}

@@ -1,9 +1,11 @@
-//! `navd-replay`: replays an IMU file through the navigation (free-inertial for now) and writes
-//! the navigation solution at every IMU epoch.
+//! `navd-replay`: replays an IMU file (and GNSS files) through the navigation and writes the
+//! solution at every IMU epoch: free-inertial when the configuration has no `[filter]`,
+//! otherwise the aided filter (optionally smoothed).
 //!
 //! ```text
-//! navd-replay --config FILE --imu FILE [--imu-format auto|csv|kfgins] --out FILE
-//!             [--out-format csv|kfgins] [--threads 1|2|3] [-v|-q]
+//! navd-replay --config FILE --imu FILE [--imu-format auto|csv|kfgins]
+//!             [--gnss FILE] [--gnss-format auto|csv|kfgins|rtklib|nmea] [--lenient] [--smooth]
+//!             --out FILE [--out-format csv|kfgins] [--threads 1|2|3] [-v|-q]
 //! ```
 //! Logs and the final summary go to stderr.
 
@@ -60,6 +62,18 @@ struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = OutFormatArg::Csv)]
     out_format: OutFormatArg,
+    /// GNSS input file (aided replay; the configuration needs `[filter]`).
+    #[arg(long)]
+    gnss: Option<PathBuf>,
+    /// GNSS input format: auto, csv, kfgins, rtklib or nmea.
+    #[arg(long, default_value = "auto")]
+    gnss_format: String,
+    /// Skip and count malformed input lines instead of stopping at the first.
+    #[arg(long)]
+    lenient: bool,
+    /// Post-process with a Rauch-Tung-Striebel smoother (aided replay; keeps the run in memory).
+    #[arg(long)]
+    smooth: bool,
     /// Threads: 1 does everything on one thread; 2 adds a reader thread (reading and
     /// parsing); 3 also moves formatting and writing to a writer thread.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=3))]
@@ -97,6 +111,15 @@ fn main() -> Result<()> {
 fn run(args: &Args) -> Result<()> {
     let started = Instant::now();
     let cfg = ReplayConfig::load(&args.config)?;
+    let config_name = args.config.display().to_string();
+    if let Some(built) = cfg.aiding(&config_name)? {
+        return run_aided_replay(args, &cfg, built, started);
+    }
+    if args.gnss.is_some() || args.smooth {
+        anyhow::bail!(
+            "{config_name}: --gnss and --smooth need the aided filter: add a [filter] section"
+        );
+    }
     let Some(init) = cfg.init.map(|i| i.nav_state()) else {
         anyhow::bail!(
             "{}: [init] is required for free-inertial replay",
@@ -122,7 +145,8 @@ fn run(args: &Args) -> Result<()> {
         args.imu.display().to_string(),
         choice,
         NonFinitePolicy::Pass,
-    )?;
+    )?
+    .with_lenient(args.lenient);
     let progress = (std::io::stderr().is_terminal() && !args.quiet && total_bytes > 0)
         .then(|| Progress::start(bytes_read, total_bytes));
     let out_format = match args.out_format {
@@ -165,6 +189,160 @@ fn run(args: &Args) -> Result<()> {
         gap_too_long = r.gap_too_long,
         out_of_range = r.out_of_range,
         "rejected IMU samples"
+    );
+    info!(
+        wall_s = format!("{wall:.3}"),
+        epochs_per_s = format!("{:.0}", summary.epochs as f64 / wall),
+        "throughput"
+    );
+    Ok(())
+}
+
+/// The aided replay: GNSS fixes read up front and handed to the filter at their arrival times,
+/// the IMU streamed (on a reader thread), filtered epochs written (on a writer thread), or
+/// collected, smoothed and then written with `--smooth`.
+fn run_aided_replay(
+    args: &Args,
+    cfg: &ReplayConfig,
+    built: navd::config::aiding::BuiltAiding,
+    started: Instant,
+) -> Result<()> {
+    use navd::filter::aiding::FilteredEpoch;
+    use navd::filter::navigator::AidedNavigator;
+    use navd::filter::nominal::NominalConfig;
+    use navd::formats::{FilteredWriter, GnssReadOptions, GnssReader};
+    use navd::measurements::Aid;
+    use navd::replay::Sink;
+    use navd::replay::aided::{Collect, StateOnly, run_aided, sort_by_arrival};
+
+    let mut aids = Vec::new();
+    if let Some(path) = &args.gnss {
+        let g = cfg.gnss.unwrap_or_default();
+        let defaults = GnssReadOptions::default();
+        let opts = GnssReadOptions {
+            format: args
+                .gnss_format
+                .parse()
+                .map_err(|e| anyhow::anyhow!("--gnss-format: {e}"))?,
+            latency_s: g.latency_s.unwrap_or(defaults.latency_s),
+            time_offset_s: g.time_offset_s.unwrap_or(defaults.time_offset_s),
+            leap_seconds: g.leap_seconds.unwrap_or(defaults.leap_seconds),
+            lenient: args.lenient,
+            ..defaults
+        };
+        let mut reader = GnssReader::open(path, &opts)?;
+        for r in reader.by_ref() {
+            aids.push(Aid::Gnss(r?.fix));
+        }
+        let skipped = reader.skipped().count();
+        info!(gnss = %path.display(), format = ?reader.format(), fixes = aids.len(), skipped_lines = skipped, "GNSS input");
+        sort_by_arrival(&mut aids);
+    }
+    let choice = match args.imu_format {
+        ImuFormatArg::Auto => ImuFormatChoice::Auto,
+        ImuFormatArg::Csv => ImuFormatChoice::Csv,
+        ImuFormatArg::Kfgins => ImuFormatChoice::KfGins,
+    };
+    let imu = ImuReader::open(&args.imu, choice, NonFinitePolicy::Pass)?.with_lenient(args.lenient);
+    let imu_name = args.imu.display().to_string();
+    let nominal = NominalConfig {
+        mech: cfg.mechanization.frame,
+        ..NominalConfig::default()
+    };
+    let mut nav = AidedNavigator::new(built.cfg, built.states, nominal, true);
+    if args.smooth {
+        nav.enable_smoothing();
+    }
+    info!(
+        imu = %args.imu.display(),
+        format = ?imu.format(),
+        states = built.states,
+        mechanization = ?cfg.mechanization.frame,
+        smooth = args.smooth,
+        out = %args.out.display(),
+        "aided replay"
+    );
+    let records: Box<dyn Iterator<Item = _>> = if args.threads >= 2 {
+        Box::new(Threaded::spawn(imu)?)
+    } else {
+        Box::new(imu)
+    };
+    let open_out = |threaded: bool| -> Result<Box<dyn Sink<FilteredEpoch>>> {
+        Ok(match args.out_format {
+            OutFormatArg::Csv if threaded => {
+                Box::new(ThreadedSink::spawn(FilteredWriter::create(&args.out)?)?)
+            }
+            OutFormatArg::Csv => Box::new(FilteredWriter::create(&args.out)?),
+            OutFormatArg::Kfgins => {
+                Box::new(StateOnly(NavWriter::create(&args.out, NavFormat::KfGins)?))
+            }
+        })
+    };
+    let summary = if args.smooth {
+        // Forward pass into memory, backward pass, then write.
+        let mut collect = Collect::default();
+        let summary = run_aided(
+            &mut nav,
+            records,
+            &aids,
+            built.limits,
+            &imu_name,
+            20,
+            &mut collect,
+        )?;
+        let mut epochs = collect.0;
+        nav.smooth(&mut epochs);
+        let mut out = open_out(false)?;
+        for e in &epochs {
+            out.write(e)?;
+        }
+        out.finish()?;
+        summary
+    } else {
+        let mut out = open_out(args.threads >= 3)?;
+        run_aided(
+            &mut nav,
+            records,
+            &aids,
+            built.limits,
+            &imu_name,
+            20,
+            &mut out,
+        )?
+    };
+    let wall = started.elapsed().as_secs_f64();
+    let f = summary.filter;
+    info!(
+        epochs = summary.epochs,
+        written = summary.written,
+        phase = ?summary.phase,
+        imu_rejected = summary.rejects.total(),
+        "replay done"
+    );
+    info!(
+        gnss_pos = format!(
+            "{}/{}",
+            f.gnss_pos.accepted,
+            f.gnss_pos.accepted + f.gnss_pos.rejected
+        ),
+        gnss_vel = format!(
+            "{}/{}",
+            f.gnss_vel.accepted,
+            f.gnss_vel.accepted + f.gnss_vel.rejected
+        ),
+        zupt = f.zupt.accepted,
+        zaru = f.zaru.accepted,
+        nhc = f.nhc.accepted,
+        too_old = f.too_old,
+        invalid = f.invalid,
+        reacquisitions = f.reacquisitions,
+        resets = f.resets,
+        "measurements accepted/total"
+    );
+    info!(
+        gnss_pos_mean_nis = format!("{:.2}", f.gnss_pos.mean_nis()),
+        gnss_vel_mean_nis = format!("{:.2}", f.gnss_vel.mean_nis()),
+        "innovation consistency (3 expected)"
     );
     info!(
         wall_s = format!("{wall:.3}"),

@@ -78,6 +78,13 @@ pub struct GnssSection {
     pub gate_probability: Option<f64>,
     /// Consecutive rejected positions before the covariance is inflated to re-acquire.
     pub reacquire_after_rejections: Option<u32>,
+    /// Input files: receiver latency (s) added to the measurement time to give the arrival time
+    /// when the file has none.
+    pub latency_s: Option<f64>,
+    /// Input files: added to every GNSS time to bring the receiver clock to the IMU clock (s).
+    pub time_offset_s: Option<f64>,
+    /// Input files: GPS minus UTC (s) for UTC-stamped formats (NMEA, RTKLIB UTC); default 18.
+    pub leap_seconds: Option<i32>,
 }
 
 /// `[zupt]`.
@@ -273,6 +280,12 @@ impl AidingSections<'_> {
             c.c_b_v = c_b_v;
         }
         if let Some(g) = self.gnss {
+            if let Some(v) = g.latency_s {
+                non_negative(v, "gnss.latency_s", &invalid)?;
+            }
+            if let Some(v) = g.time_offset_s {
+                finite3(&[v, 0.0, 0.0], "gnss.time_offset_s", &invalid)?;
+            }
             set(&mut c.gnss.position, g.position);
             set(&mut c.gnss.velocity, g.velocity);
             if let Some(l) = g.lever_arm_m {

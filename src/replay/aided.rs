@@ -40,7 +40,7 @@ pub struct AidedSummary {
 /// Runs the aided replay. `aids` must be sorted by arrival time (see [`sort_by_arrival`]).
 /// `logged_rejects` IMU rejections are logged at warn level, with `source_name` and the line.
 pub fn run_aided<S: Sink<FilteredEpoch>>(
-    mut nav: AidedNavigator,
+    nav: &mut AidedNavigator,
     imu: impl Iterator<Item = Result<ImuRecord, ReadError>>,
     aids: &[Aid],
     limits: ImuLimits,
@@ -114,5 +114,32 @@ impl<S: Sink<crate::mech::NavState>> Sink<FilteredEpoch> for StateOnly<S> {
 
     fn finish(&mut self) -> Result<(), crate::formats::WriteError> {
         self.0.finish()
+    }
+}
+
+impl<W: std::io::Write> Sink<FilteredEpoch> for crate::formats::FilteredWriter<W> {
+    #[inline]
+    fn write(&mut self, e: &FilteredEpoch) -> Result<(), crate::formats::WriteError> {
+        self.write_epoch(e)
+    }
+
+    fn finish(&mut self) -> Result<(), crate::formats::WriteError> {
+        self.flush()
+    }
+}
+
+/// A sink that keeps the epochs for a later pass (the smoother) and forwards nothing.
+#[derive(Debug, Default)]
+pub struct Collect(pub Vec<FilteredEpoch>);
+
+impl Sink<FilteredEpoch> for Collect {
+    #[inline]
+    fn write(&mut self, e: &FilteredEpoch) -> Result<(), crate::formats::WriteError> {
+        self.0.push(*e);
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), crate::formats::WriteError> {
+        Ok(())
     }
 }

@@ -53,3 +53,14 @@ impl<T, S: Sink<T> + ?Sized> Sink<T> for &mut S {
         (**self).finish()
     }
 }
+
+impl<T, S: Sink<T> + ?Sized> Sink<T> for Box<S> {
+    #[inline]
+    fn write(&mut self, s: &T) -> Result<(), WriteError> {
+        (**self).write(s)
+    }
+
+    fn finish(&mut self) -> Result<(), WriteError> {
+        (**self).finish()
+    }
+}

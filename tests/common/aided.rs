@@ -75,6 +75,27 @@ pub fn run_scenario(
     edit_scenario: impl FnOnce(&mut Scenario),
     configure: impl FnOnce(&mut AidingConfig, &NavState),
 ) -> Run {
+    run_scenario_with(path, states, edit_scenario, configure, false)
+}
+
+/// As [`run_scenario`], with the RTS smoother applied to the epochs (the filtered ones are
+/// replaced by the smoothed).
+pub fn run_scenario_smoothed(
+    path: &str,
+    states: usize,
+    edit_scenario: impl FnOnce(&mut Scenario),
+    configure: impl FnOnce(&mut AidingConfig, &NavState),
+) -> Vec<Paired> {
+    run_scenario_with(path, states, edit_scenario, configure, true).epochs
+}
+
+fn run_scenario_with(
+    path: &str,
+    states: usize,
+    edit_scenario: impl FnOnce(&mut Scenario),
+    configure: impl FnOnce(&mut AidingConfig, &NavState),
+    smooth: bool,
+) -> Run {
     let mut sc = Scenario::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
     // The filter's model is the scenario's datasheet, before any edit of the simulated sensor.
     let datasheet = sc.imu.errors;
@@ -86,6 +107,9 @@ pub fn run_scenario(
     }
     configure(&mut cfg, &sim.initial_state());
     let mut nav = AidedNavigator::new(cfg, states, NominalConfig::default(), true);
+    if smooth {
+        nav.enable_smoothing();
+    }
     let mut builder = IncrementBuilder::new(ImuLimits::default());
     builder
         .push(&ImuSample {
@@ -126,6 +150,9 @@ pub fn run_scenario(
     }
     nav.finish();
     out.extend(nav.drain_epochs());
+    if smooth {
+        nav.smooth(&mut out);
+    }
     let epochs = out
         .into_iter()
         .filter_map(|est| {
