@@ -280,3 +280,51 @@ fn aligned_of(v: &[Paired], t_move: f64) -> impl Iterator<Item = &Paired> {
     v.iter()
         .filter(move |p| p.running() && p.est.t >= t_move + 60.0)
 }
+
+#[test]
+fn heading_and_horizontal_accelerometer_biases_are_observable_only_with_horizontal_acceleration() {
+    // Farrell section 11.8: with position and velocity aiding, heading and the horizontal
+    // accelerometer biases are observable only when the vehicle accelerates horizontally
+    // (turns, speed changes). The filter's degree of observability over 10 s windows (the
+    // variance the measurements removed, relative to an unaided propagation) must be higher in
+    // windows with horizontal acceleration than in windows of steady motion, and position
+    // stays observable throughout (GNSS).
+    let run = run_scenario(DRIVE, 15, |_| {}, nhc(false));
+    let accel_h = |p: &Paired| {
+        let f_n = p.truth.c_b_n * p.truth.f_b;
+        let g = navd::earth::gravity_n(p.truth.pos.lat, p.truth.pos.h);
+        (f_n + g).xy().norm()
+    };
+    let mut windows = Vec::new();
+    let mut last = [f64::NAN; 21];
+    let mut max_a: f64 = 0.0;
+    let mut moving = false;
+    for p in run.epochs.iter().filter(|p| p.running()) {
+        max_a = max_a.max(accel_h(p));
+        moving |= p.truth.speed > 1.0;
+        let o = p.est.observability;
+        // A new window closed when the degrees change (the 15 estimated states are finite).
+        if o[8].is_finite() && o[..15] != last[..15] {
+            windows.push((max_a, moving, o));
+            last = o;
+            max_a = 0.0;
+            moving = false;
+        }
+    }
+    let mean = |sel: &dyn Fn(&(f64, bool, [f64; 21])) -> bool, i: usize| {
+        let v: Vec<f64> = windows.iter().filter(|w| sel(w)).map(|w| w.2[i]).collect();
+        (v.iter().sum::<f64>() / v.len() as f64, v.len())
+    };
+    let manoeuvre = |w: &(f64, bool, [f64; 21])| w.0 > 0.5;
+    let steady = |w: &(f64, bool, [f64; 21])| w.0 < 0.05 && w.1;
+    for (name, i) in [("heading", 8), ("accel bias x", 9), ("accel bias y", 10)] {
+        let (m, nm) = mean(&manoeuvre, i);
+        let (s, ns) = mean(&steady, i);
+        eprintln!("{name}: degree {m:.2} in {nm} manoeuvring windows, {s:.2} in {ns} steady ones");
+        assert!(nm >= 5 && ns >= 3);
+        assert!(m >= 2.0 * s && m - s >= 0.03, "{name}: {m} vs {s}");
+    }
+    let (pos, _) = mean(&|_| true, 0);
+    eprintln!("position north: mean degree {pos:.2}");
+    assert!(pos > 0.5);
+}

@@ -76,6 +76,7 @@ prop_compose! {
                       corrs in (c3(), c3(), c3()),
                       bias in (v3(0.5), v3(1e-3), s3(1e-3), s3(1e-6)),
                       sf in (v3(1e-3), v3(1e-3), s3(1e-4), s3(1e-4)),
+                      obs in proptest::array::uniform21(prop_oneof![0.0..=1.0f64, Just(f64::NAN)]),
                       status in (0u8..4, any::<bool>(),
                                  prop_oneof![0.0..1e5f64, Just(f64::INFINITY)],
                                  any::<bool>(), 0u64..u64::MAX)) -> FilteredRow {
@@ -86,6 +87,7 @@ prop_compose! {
             bias_acc_mps2: bias.0, bias_gyro_rps: bias.1,
             sigma_bias_acc_mps2: bias.2, sigma_bias_gyro_rps: bias.3,
             sf_acc: sf.0, sf_gyro: sf.1, sigma_sf_acc: sf.2, sigma_sf_gyro: sf.3,
+            observability: obs,
             phase: phase(status.0), aided: status.1, coasting_s: status.2,
             stationary: status.3, rejected: status.4,
         }
@@ -130,7 +132,7 @@ fn header_starts_with_the_truth_columns() {
     let text = write(&[]);
     let header = text.lines().next().unwrap();
     assert!(header.starts_with(&format!("{TRUTH_HEADER},")));
-    assert_eq!(header.split(',').count(), 57);
+    assert_eq!(header.split(',').count(), 78);
     assert!(header.ends_with(",phase,aided,coasting_s,stationary,rejected"));
 }
 
@@ -170,6 +172,7 @@ fn epoch(p_nav: SMatrix<f64, 9, 9>) -> FilteredEpoch {
         sigma_sensors: [
             1e-3, 2e-3, 3e-3, 1e-6, 2e-6, 3e-6, 1e-4, 2e-4, 3e-4, 4e-4, 5e-4, 6e-4,
         ],
+        observability: std::array::from_fn(|k| k as f64 / 20.0),
         status: Status {
             phase: PhaseKind::Running,
             aided: true,
@@ -274,12 +277,13 @@ fn bad_rows_are_named_by_file_line_and_column() {
             "inf",
             "column 34 (bias_gyro_z_rps): non-finite",
         ),
-        ("phase", "4", "column 53 (phase): `4` is not a phase"),
-        ("aided", "0.5", "column 54 (aided)"),
-        ("coasting_s", "NaN", "column 55 (coasting_s)"),
-        ("stationary", "2", "column 56 (stationary)"),
-        ("rejected", "-3", "column 57 (rejected)"),
-        ("rejected", "2.5", "column 57 (rejected)"),
+        ("obs_att_d", "1.5", "column 61 (obs_att_d)"),
+        ("phase", "4", "column 74 (phase): `4` is not a phase"),
+        ("aided", "0.5", "column 75 (aided)"),
+        ("coasting_s", "NaN", "column 76 (coasting_s)"),
+        ("stationary", "2", "column 77 (stationary)"),
+        ("rejected", "-3", "column 78 (rejected)"),
+        ("rejected", "2.5", "column 78 (rejected)"),
     ];
     for (name, text, want) in cases {
         let err = read(&with_column(name, text)).unwrap_err().to_string();
@@ -293,7 +297,7 @@ fn bad_rows_are_named_by_file_line_and_column() {
     let short = file.rsplit_once(',').unwrap().0.to_owned();
     let err = read(&short).unwrap_err().to_string();
     assert!(
-        err.contains("mem.csv:3: expected 57 columns, found 56"),
+        err.contains("mem.csv:3: expected 78 columns, found 77"),
         "{err}"
     );
     let err = read(&format!("{TRUTH_HEADER}\n1,2,3,4,5,6,7,8,9,10\n"))

@@ -289,6 +289,28 @@ impl<const N: usize> CovPropagator<N> {
         }
     }
 
+    /// Propagates another covariance over the same step with the transition matrix of the
+    /// last [`Self::propagate`] or [`Self::transition`] (same `qc` and `dt`).
+    #[inline]
+    pub fn propagate_with_last_phi(
+        &mut self,
+        p: &mut SMatrix<f64, N, N>,
+        qc: &SMatrix<f64, N, N>,
+        dt: f64,
+    ) {
+        let half_dt = 0.5 * dt;
+        add_block_diagonal(p, qc, half_dt);
+        mul_transposed(&self.phi, &self.phi_pat, p, &mut self.tmp);
+        self.tmp.transpose_mut();
+        mul_transposed_upper(&self.phi, &self.phi_pat, &self.tmp, p);
+        add_block_diagonal(p, qc, half_dt);
+        for i in 0..N {
+            for j in i + 1..N {
+                p[(j, i)] = p[(i, j)];
+            }
+        }
+    }
+
     /// `P <- Phi (P + Qc dt/2) Phi^T + Qc dt/2`, symmetrised.
     #[inline]
     pub fn propagate(
@@ -299,19 +321,9 @@ impl<const N: usize> CovPropagator<N> {
         dt: f64,
     ) {
         self.transition(f, dt);
-        let half_dt = 0.5 * dt;
-        add_block_diagonal(p, qc, half_dt);
-        // tmp = P Phi^T = (Phi P)^T; transposed in place it is Phi P; then P = (Phi P) Phi^T.
-        mul_transposed(&self.phi, &self.phi_pat, p, &mut self.tmp);
-        self.tmp.transpose_mut();
-        mul_transposed_upper(&self.phi, &self.phi_pat, &self.tmp, p);
-        add_block_diagonal(p, qc, half_dt);
-        // Only the upper triangle was computed: mirror it (P stays exactly symmetric).
-        for i in 0..N {
-            for j in i + 1..N {
-                p[(j, i)] = p[(i, j)];
-            }
-        }
+        // tmp = P Phi^T = (Phi P)^T; transposed in place it is Phi P; then P = (Phi P) Phi^T,
+        // of which only the upper triangle is computed and then mirrored.
+        self.propagate_with_last_phi(p, qc, dt);
     }
 }
 

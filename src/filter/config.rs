@@ -121,6 +121,9 @@ pub struct AidingConfig {
     pub nhc: NhcConfig,
     /// NIS gate probability of altitude and heading updates (1 degree of freedom).
     pub scalar_gate_prob: f64,
+    /// Length of the windows over which the degree of observability of each state is
+    /// measured (s); 0 turns the measurement off.
+    pub observability_window_s: f64,
 }
 
 impl AidingConfig {
@@ -177,6 +180,7 @@ impl AidingConfig {
                 min_speed_mps: 1.0,
             },
             scalar_gate_prob: 0.9999,
+            observability_window_s: 10.0,
         }
     }
 }

@@ -50,6 +50,7 @@ pub fn epoch(state: NavState, p_nav: SMatrix<f64, 9, 9>) -> FilteredEpoch {
         sensors: SensorEstimates::default(),
         p_nav,
         sigma_sensors: [0.0; 12],
+        observability: [f64::NAN; 21],
         status: Status {
             phase: PhaseKind::Running,
             aided: true,

@@ -190,7 +190,7 @@ impl<const N: usize> Aiding<N> {
         p0: SMatrix<f64, N, N>,
         sensors: SensorEstimates,
     ) {
-        let mut kf = KfState::new(p0, t_ref, 0);
+        let mut kf = KfState::new(p0, t_ref, 0).with_observability(self.cfg.observability_window_s);
         kf.last_gnss_accept = t_ref;
         if self.smooth {
             kf.log = Some(Box::new(crate::filter::smoother::SmootherLog::new(

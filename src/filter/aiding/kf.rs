@@ -18,6 +18,35 @@ pub(super) struct Inflight<const N: usize> {
     pub sent: SVector<f64, N>,
 }
 
+/// Degree of observability of every state over consecutive windows (Farrell section 11.8):
+/// a copy of the covariance is propagated from the start of the window with the same
+/// transition and noise but no measurements; at the window's end the degree of state `i` is
+/// `1 - P_ii / P_free_ii`, the share of the variance accumulated without measurements that the
+/// measurements removed (0: nothing learnt about it, 1: fully determined).
+#[derive(Debug, Clone)]
+pub(super) struct ObsWindow<const N: usize> {
+    pub p_free: SMatrix<f64, N, N>,
+    pub t0: f64,
+    pub window_s: f64,
+    /// Degrees of the last complete window (`NaN` before the first).
+    pub degree: [f64; 21],
+}
+
+impl<const N: usize> ObsWindow<N> {
+    fn close(&mut self, p: &SMatrix<f64, N, N>, t: f64) {
+        for i in 0..N {
+            let free = self.p_free[(i, i)];
+            self.degree[i] = if free > 0.0 {
+                (1.0 - p[(i, i)] / free).clamp(0.0, 1.0)
+            } else {
+                f64::NAN
+            };
+        }
+        self.p_free = *p;
+        self.t0 = t;
+    }
+}
+
 /// The Kalman filter proper: covariance, error estimate and correction bookkeeping.
 #[derive(Debug, Clone)]
 pub(super) struct KfState<const N: usize> {
@@ -41,6 +70,8 @@ pub(super) struct KfState<const N: usize> {
     pub updated: bool,
     /// The forward-pass log for the smoother, when smoothing.
     pub log: Option<Box<crate::filter::smoother::SmootherLog<N>>>,
+    /// The observability measurement, when on.
+    pub obs: Option<Box<ObsWindow<N>>>,
 }
 
 /// The linearisation point of a record: its nominal state and corrected IMU output.
@@ -64,7 +95,26 @@ impl<const N: usize> KfState<N> {
             last_nhc: f64::NEG_INFINITY,
             updated: false,
             log: None,
+            obs: None,
         }
+    }
+
+    /// Starts measuring observability over windows of `window_s` (0: off).
+    pub fn with_observability(mut self, window_s: f64) -> Self {
+        if window_s > 0.0 {
+            self.obs = Some(Box::new(ObsWindow {
+                p_free: self.p,
+                t0: self.t_p,
+                window_s,
+                degree: [f64::NAN; 21],
+            }));
+        }
+        self
+    }
+
+    /// Degrees of observability of the last complete window.
+    pub fn observability(&self) -> [f64; 21] {
+        self.obs.as_ref().map_or([f64::NAN; 21], |o| o.degree)
     }
 
     /// Corrections known to the filter but not (yet) in the nominal state.
@@ -90,6 +140,12 @@ impl<const N: usize> KfState<N> {
         let f = model.f(&l);
         let qc = model.qc(&l);
         prop.propagate(&mut self.p, &f, &qc, dt);
+        if let Some(obs) = self.obs.as_mut() {
+            prop.propagate_with_last_phi(&mut obs.p_free, &qc, dt);
+            if t - obs.t0 >= obs.window_s {
+                obs.close(&self.p, t);
+            }
+        }
         let phi = prop.phi();
         if let Some(log) = self.log.as_mut() {
             log.propagated(phi);

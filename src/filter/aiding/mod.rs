@@ -157,6 +157,10 @@ pub struct FilteredEpoch {
     /// One-sigma of the sensor-error states: accelerometer bias, gyro bias, accelerometer and
     /// gyro scale factors (zero when not estimated).
     pub sigma_sensors: [f64; 12],
+    /// Degree of observability of each error state over the last window, 0..1, in state
+    /// order (`NaN` before the first window and for states not estimated); see
+    /// [`crate::filter::config::AidingConfig::observability_window_s`].
+    pub observability: [f64; 21],
     /// Status.
     pub status: Status,
 }
@@ -411,6 +415,7 @@ impl<const N: usize> Aiding<N> {
                 sensors: rec.sensors,
                 p_nav: SMatrix::from_diagonal_element(f64::NAN),
                 sigma_sensors: [f64::NAN; 12],
+                observability: [f64::NAN; 21],
                 status,
             },
         };
@@ -456,6 +461,7 @@ impl<const N: usize> KfState<N> {
             sensors: est,
             p_nav: self.p.fixed_view::<9, 9>(0, 0).into(),
             sigma_sensors,
+            observability: self.observability(),
             status,
         }
     }

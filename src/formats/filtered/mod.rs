@@ -1,7 +1,7 @@
 //! The filtered navigation output of the aided `navd-replay`: one row per IMU epoch with the
 //! filter's estimate, its uncertainty, the sensor-error estimates and the filter status.
 //!
-//! CSV with one header line ([`FILTERED_COLUMNS`], 57 columns). The first ten columns are exactly
+//! CSV with one header line ([`FILTERED_COLUMNS`], 78 columns). The first ten columns are exactly
 //! the `truth.csv` columns (so a tool that reads truth by column name reads these too):
 //!
 //! | columns | content (units) | decimals |
@@ -17,6 +17,7 @@
 //! | `sigma_bias_acc_{x,y,z}_mps2`, `sigma_bias_gyro_{x,y,z}_rps` | their one-sigma | 9, 12 |
 //! | `sf_acc_{x,y,z}`, `sf_gyro_{x,y,z}` | estimated scale-factor errors (dimensionless; 0 with 15 states) | 9 |
 //! | `sigma_sf_acc_{x,y,z}`, `sigma_sf_gyro_{x,y,z}` | their one-sigma (0 with 15 states) | 9 |
+//! | `obs_pos_{n,e,d}`, `obs_vel_*`, `obs_att_*`, `obs_bias_acc_*`, `obs_bias_gyro_*`, `obs_sf_acc_*`, `obs_sf_gyro_*` | degree of observability of each error state over the last window, 0..1 (`NaN` before the first window and for states not estimated) | 4 |
 //! | `phase` | 0 levelling, 1 awaiting heading, 2 resetting, 3 running | integer |
 //! | `aided` | 1 when a GNSS position was accepted within the last 2 s, else 0 | integer |
 //! | `coasting_s` | time since the last accepted GNSS position (s; `inf` before the first) | 9 |
@@ -54,7 +55,7 @@ pub use read::{FilteredReader, FilteredRecord, is_filtered_header};
 pub use write::FilteredWriter;
 
 /// Number of columns of the filtered CSV.
-pub const FILTERED_NCOLS: usize = 57;
+pub const FILTERED_NCOLS: usize = 78;
 
 /// Columns of the filtered CSV, in file order.
 pub const FILTERED_COLUMNS: [&str; FILTERED_NCOLS] = [
@@ -110,6 +111,27 @@ pub const FILTERED_COLUMNS: [&str; FILTERED_NCOLS] = [
     "sigma_sf_gyro_x",
     "sigma_sf_gyro_y",
     "sigma_sf_gyro_z",
+    "obs_pos_n",
+    "obs_pos_e",
+    "obs_pos_d",
+    "obs_vel_n",
+    "obs_vel_e",
+    "obs_vel_d",
+    "obs_att_n",
+    "obs_att_e",
+    "obs_att_d",
+    "obs_bias_acc_x",
+    "obs_bias_acc_y",
+    "obs_bias_acc_z",
+    "obs_bias_gyro_x",
+    "obs_bias_gyro_y",
+    "obs_bias_gyro_z",
+    "obs_sf_acc_x",
+    "obs_sf_acc_y",
+    "obs_sf_acc_z",
+    "obs_sf_gyro_x",
+    "obs_sf_gyro_y",
+    "obs_sf_gyro_z",
     "phase",
     "aided",
     "coasting_s",
@@ -125,11 +147,12 @@ pub(crate) mod col {
     pub const SIGMA_BIAS: usize = 34;
     pub const SF: usize = 40;
     pub const SIGMA_SF: usize = 46;
-    pub const PHASE: usize = 52;
-    pub const AIDED: usize = 53;
-    pub const COASTING: usize = 54;
-    pub const STATIONARY: usize = 55;
-    pub const REJECTED: usize = 56;
+    pub const OBS: usize = 52;
+    pub const PHASE: usize = 73;
+    pub const AIDED: usize = 74;
+    pub const COASTING: usize = 75;
+    pub const STATIONARY: usize = 76;
+    pub const REJECTED: usize = 77;
 }
 
 /// Decimals written for each column of [`FILTERED_COLUMNS`] (0 for the integer columns).
@@ -151,6 +174,11 @@ const fn decimals() -> [usize; FILTERED_NCOLS] {
     while k < 3 {
         d[col::BIAS + 3 + k] = 12;
         d[col::SIGMA_BIAS + 3 + k] = 12;
+        k += 1;
+    }
+    let mut k = 0;
+    while k < 21 {
+        d[col::OBS + k] = 4;
         k += 1;
     }
     d[col::PHASE] = 0;
@@ -175,6 +203,8 @@ pub(crate) enum Check {
     Flag,
     /// Any number but `NaN`, `inf` included (s).
     Coasting,
+    /// A degree of observability: `NaN` or in [0, 1].
+    Degree,
 }
 
 impl Check {
@@ -186,7 +216,8 @@ impl Check {
             col::BIAS..col::SIGMA_BIAS => Check::Finite,
             col::SIGMA_BIAS..col::SF => Check::Sigma,
             col::SF..col::SIGMA_SF => Check::Finite,
-            col::SIGMA_SF..col::PHASE => Check::Sigma,
+            col::SIGMA_SF..col::OBS => Check::Sigma,
+            col::OBS..col::PHASE => Check::Degree,
             col::PHASE => Check::Phase,
             col::AIDED | col::STATIONARY => Check::Flag,
             // `coasting_s`; `rejected` is parsed as an integer and never checked here.
@@ -203,6 +234,7 @@ impl Check {
             Check::Phase => [0.0, 1.0, 2.0, 3.0].contains(&x),
             Check::Flag => x == 0.0 || x == 1.0,
             Check::Coasting => !x.is_nan(),
+            Check::Degree => x.is_nan() || (0.0..=1.0).contains(&x),
         };
         if ok {
             return None;
@@ -214,6 +246,7 @@ impl Check {
             Check::Phase => "a phase (0 levelling, 1 awaiting heading, 2 resetting, 3 running)",
             Check::Flag => "a flag (0 or 1)",
             Check::Coasting => "a time (a number or inf, not NaN)",
+            Check::Degree => "a degree of observability (in [0, 1], or NaN)",
         })
     }
 }
@@ -286,6 +319,9 @@ pub struct FilteredRow {
     pub sigma_sf_acc: [f64; 3],
     /// One-sigma of the gyro scale-factor error.
     pub sigma_sf_gyro: [f64; 3],
+    /// Degree of observability of each of the 21 error states over the last window (0..1,
+    /// `NaN` when not measured or not estimated).
+    pub observability: [f64; 21],
     /// Filter phase.
     pub phase: PhaseKind,
     /// A GNSS position was accepted within the last 2 s.
@@ -369,6 +405,7 @@ impl FilteredRow {
             sf_gyro: e.sensors.s_g.into(),
             sigma_sf_acc: split3(&ss[6..9]),
             sigma_sf_gyro: split3(&ss[9..12]),
+            observability: e.observability,
             phase: e.status.phase,
             aided: e.status.aided,
             coasting_s: e.status.coasting_s,
@@ -411,6 +448,7 @@ impl FilteredRow {
         for (k, t) in triples.iter().enumerate() {
             v[10 + 3 * k..13 + 3 * k].copy_from_slice(t);
         }
+        v[col::OBS..col::PHASE].copy_from_slice(&self.observability);
         v[col::PHASE] = f64::from(phase_code(self.phase));
         v[col::AIDED] = f64::from(u8::from(self.aided));
         v[col::COASTING] = self.coasting_s;
@@ -457,6 +495,7 @@ impl FilteredRow {
             sf_gyro: t(11),
             sigma_sf_acc: t(12),
             sigma_sf_gyro: t(13),
+            observability: std::array::from_fn(|k| v[col::OBS + k]),
             phase: phase_from_code(v[col::PHASE] as u8).expect("checked above"),
             aided: v[col::AIDED] == 1.0,
             coasting_s: v[col::COASTING],
@@ -482,7 +521,13 @@ mod tests {
         assert_eq!(FILTERED_COLUMNS[col::SIGMA_SF], "sigma_sf_acc_x");
         assert_eq!(FILTERED_COLUMNS[col::PHASE], "phase");
         assert_eq!(FILTERED_COLUMNS[col::REJECTED], "rejected");
+        assert_eq!(FILTERED_COLUMNS[col::OBS], "obs_pos_n");
         for (i, name) in FILTERED_COLUMNS.iter().enumerate() {
+            if name.starts_with("obs_") {
+                assert_eq!(Check::of(i), Check::Degree, "{name}");
+                assert_eq!(DECIMALS[i], 4, "{name}");
+                continue;
+            }
             let gyro = name.contains("gyro") && name.contains("bias");
             let expect = match Check::of(i) {
                 Check::Corr => 12,

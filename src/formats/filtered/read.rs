@@ -26,7 +26,7 @@ pub struct FilteredRecord {
 /// the first error (which names the file, the line and the reason).
 ///
 /// Blank and `#` lines are skipped (and counted in line numbers); the header must match
-/// [`FILTERED_COLUMNS`] exactly (after trimming columns); rows must have exactly 57 columns.
+/// [`FILTERED_COLUMNS`] exactly (after trimming columns); rows must have exactly 78 columns.
 #[derive(Debug)]
 pub struct FilteredReader<R> {
     lines: Lines<R>,
