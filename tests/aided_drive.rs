@@ -311,12 +311,13 @@ fn heading_and_horizontal_accelerometer_biases_are_observable_only_with_horizont
             moving = false;
         }
     }
-    let mean = |sel: &dyn Fn(&(f64, bool, [f64; 21])) -> bool, i: usize| {
+    type Window = (f64, bool, [f64; 21]);
+    let mean = |sel: &dyn Fn(&Window) -> bool, i: usize| {
         let v: Vec<f64> = windows.iter().filter(|w| sel(w)).map(|w| w.2[i]).collect();
         (v.iter().sum::<f64>() / v.len() as f64, v.len())
     };
-    let manoeuvre = |w: &(f64, bool, [f64; 21])| w.0 > 0.5;
-    let steady = |w: &(f64, bool, [f64; 21])| w.0 < 0.05 && w.1;
+    let manoeuvre = |w: &Window| w.0 > 0.5;
+    let steady = |w: &Window| w.0 < 0.05 && w.1;
     for (name, i) in [("heading", 8), ("accel bias x", 9), ("accel bias y", 10)] {
         let (m, nm) = mean(&manoeuvre, i);
         let (s, ns) = mean(&steady, i);
