@@ -122,6 +122,22 @@ fn aided_replay_from_files_meets_the_accuracy_and_smoothing_improves_it() {
         rms(&e2, "pos_hor_m")
     );
 
+    // Observability over the run: the position is observable throughout (GNSS).
+    let out = Command::new(env!("CARGO_BIN_EXE_navd-analyze"))
+        .current_dir(d)
+        .args(["observability", "--run", "nav.csv"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let table = String::from_utf8_lossy(&out.stdout);
+    let pos_n = table.lines().find(|l| l.starts_with("pos_n")).unwrap();
+    assert!(pos_n.trim_end().ends_with("100.0 %"), "{table}");
+    assert_eq!(
+        table.lines().filter(|l| l.starts_with("bias_")).count(),
+        6,
+        "{table}"
+    );
+
     replay(d, "gnss.csv", "nav_smooth.csv", &["--smooth"]);
     let s = eval(d, "nav_smooth.csv");
     let (hs, ys) = (rms(&s, "pos_hor_m"), rms(&s, "yaw_deg"));

@@ -2,6 +2,8 @@
 //!
 //! `navd-analyze covariance --config FILE [--out FILE.csv] [--plot FILE.png]` propagates the
 //! error covariance without measurements and writes the one-sigma error of every state over time.
+//! `navd-analyze observability --run FILE [--threshold X] [--plot FILE.png]` summarises the
+//! degrees of observability an aided `navd-replay` run wrote (its filtered CSV).
 
 use std::path::PathBuf;
 
@@ -30,6 +32,18 @@ enum Cmd {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Which error states were observable, over a run of the aided filter.
+    Observability {
+        /// Filtered CSV written by the aided `navd-replay`.
+        #[arg(long)]
+        run: PathBuf,
+        /// A state counts as observable over a window when its degree is at least this.
+        #[arg(long, default_value_t = 0.1)]
+        threshold: f64,
+        /// Optional PNG of the degrees over time.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
 }
 
 fn main() -> Result<()> {
@@ -38,6 +52,19 @@ fn main() -> Result<()> {
         .with_target(false)
         .init();
     match Cli::parse().cmd {
+        Cmd::Observability {
+            run,
+            threshold,
+            plot,
+        } => {
+            let o = navd::analysis::observability::ObservabilityRun::from_file(&run)?;
+            // The report is the tool's output (stdout); logs go to stderr.
+            print!("{}", o.report(threshold));
+            if let Some(p) = plot {
+                o.plot(&p, &format!("Degree of observability: {}", run.display()))?;
+                tracing::info!(png = %p.display(), "plot written");
+            }
+        }
         Cmd::Covariance { config, out, plot } => {
             let cfg = CovarianceConfig::from_file(&config)?;
             let series = cfg.run()?;

@@ -2,4 +2,5 @@
 //! plotting helpers.
 
 pub mod covariance;
+pub mod observability;
 pub mod plot;
