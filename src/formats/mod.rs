@@ -32,7 +32,8 @@ pub mod text;
 pub use error::{LineError, ReadError, WriteError};
 pub use filtered::{FilteredReader, FilteredRecord, FilteredRow, FilteredWriter, NavBlock};
 pub use gnss::{
-    GnssFormat, GnssFormatChoice, GnssReadOptions, GnssReader, GnssRecord, GnssStats, NmeaOptions,
+    GnssFormat, GnssFormatChoice, GnssReadOptions, GnssReader, GnssRecord, GnssStats,
+    GnssWriteFormat, GnssWriter, NmeaOptions,
 };
 pub use imu::{ImuFormat, ImuFormatChoice, ImuReader, ImuRecord, ImuWriter};
 pub use nav::{NavFormat, NavReader, NavRecord, NavRow, NavWriter};

@@ -40,11 +40,13 @@ mod reader;
 pub mod rows;
 pub mod rtklib;
 pub mod time;
+pub mod write;
 
 pub use self::nmea::NmeaOptions;
 pub use self::reader::GnssReader;
 pub use self::rows::{GNSS_CSV_COLUMNS, KFGINS_GNSS_COLUMNS};
 pub use self::time::{DEFAULT_LEAP_SECONDS, GpsTime};
+pub use self::write::{GnssWriteFormat, GnssWriter, push_gnss_row};
 pub use chrono::NaiveDate;
 
 use crate::gnss::GnssFix;

@@ -201,39 +201,16 @@ impl SimWriter {
     /// Writes one GNSS fix to `gnss.csv` and `gnss_kfgins.txt`. A fix without velocity gets
     /// `NaN` in the velocity columns.
     pub fn write_gnss(&mut self, f: &GnssFix) -> Result<(), OutputError> {
-        let (v, sv) = match f.vel {
-            Some(v) => (v.v_n, v.sigma_v_n),
-            None => (
-                nalgebra::Vector3::repeat(f64::NAN),
-                nalgebra::Vector3::repeat(f64::NAN),
-            ),
-        };
-        for (kfgins, sep) in [(false, b','), (true, b' ')] {
+        use crate::formats::gnss::{GnssWriteFormat, push_gnss_row};
+        for (format, out) in [
+            (GnssWriteFormat::Csv, &mut self.gnss_csv),
+            (GnssWriteFormat::KfGins, &mut self.gnss_txt),
+        ] {
             let r = &mut self.row;
             r.clear();
-            r.num(f.t);
-            if !kfgins {
-                r.sep(sep);
-                r.num(f.t_arrival);
-            }
-            for x in [f.pos.lat_deg(), f.pos.lon_deg()] {
-                r.sep(sep);
-                r.fixed(x, LATLON_DECIMALS);
-            }
-            let rest = [f.pos.h]
-                .into_iter()
-                .chain(f.sigma_pos_n.iter().copied())
-                .chain(v.iter().copied())
-                .chain(sv.iter().copied());
-            for x in rest {
-                r.sep(sep);
-                r.num(x);
-            }
-            let out = if kfgins {
-                &mut self.gnss_txt
-            } else {
-                &mut self.gnss_csv
-            };
+            push_gnss_row(r.buf(), f, format);
+            // `push_gnss_row` ends the row; `line` adds its own newline.
+            r.buf().pop();
             out.line(r.as_bytes())?;
         }
         self.summary.fixes += 1;
