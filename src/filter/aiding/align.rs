@@ -35,6 +35,9 @@ use crate::gnss::GnssFix;
 use crate::measurements::Aid;
 use crate::mech::{NavError, NavState};
 
+/// Time between the two fixes of a moving start (s).
+const MOVING_START_SPAN_S: f64 = 1.0;
+
 /// Static and moving-start accumulators.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Level {
@@ -272,9 +275,17 @@ impl<const N: usize> Aiding<N> {
                             return;
                         }
                     }
-                    lv.fix_prev = Some(fix);
-                    lv.sum_f_fix = Vector3::zeros();
-                    lv.n_fix = 0;
+                    // Keep the reference fix about a second old, so that the acceleration of a
+                    // moving start is a difference of velocities a second apart, whatever the
+                    // fix rate (at 10 Hz, 0.1 s apart it would be ten times noisier).
+                    if lv
+                        .fix_prev
+                        .is_none_or(|p| fix.t - p.t >= MOVING_START_SPAN_S)
+                    {
+                        lv.fix_prev = Some(fix);
+                        lv.sum_f_fix = Vector3::zeros();
+                        lv.n_fix = 0;
+                    }
                 }
                 Aid::Heading {
                     yaw_rad, sigma_rad, ..
@@ -374,7 +385,10 @@ impl<const N: usize> Aiding<N> {
         let (v1, v2) = (prev.vel?, fix.vel?);
         let dt = fix.t - prev.t;
         let speed = v2.v_n.xy().norm();
-        if !(dt > 0.0 && dt <= 2.0) || speed < cfg.align.min_course_speed_mps || lv.n_fix == 0 {
+        if !(MOVING_START_SPAN_S..=2.0 * MOVING_START_SPAN_S).contains(&dt)
+            || speed < cfg.align.min_course_speed_mps
+            || lv.n_fix == 0
+        {
             return None;
         }
         if v1.v_n.xy().norm() < cfg.align.min_course_speed_mps {
