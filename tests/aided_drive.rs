@@ -329,3 +329,77 @@ fn heading_and_horizontal_accelerometer_biases_are_observable_only_with_horizont
     eprintln!("position north: mean degree {pos:.2}");
     assert!(pos > 0.5);
 }
+
+#[test]
+fn gnss_outliers_are_rejected_and_a_real_jump_is_reacquired() {
+    // 5 % of the fixes jump by 50 m or 1 km (one in twenty, alternating): the gate rejects them
+    // and the solution keeps its normal error. From 600 s every fix is 20 m east (a real
+    // change, e.g. of the receiver's datum): after the configured run of rejections the filter
+    // inflates its covariance and follows, instead of ignoring GNSS for ever.
+    use navd::mech::NavError;
+    let outlier = |f: &mut navd::gnss::GnssFix| {
+        let k = (f.t.round() as i64) % 20;
+        if k == 7 || k == 17 {
+            let jump = if k == 7 { 50.0 } else { 1000.0 };
+            let s = NavState {
+                t: f.t,
+                pos: f.pos,
+                v_n: nalgebra::Vector3::zeros(),
+                q_b_n: Default::default(),
+            };
+            f.pos = s
+                .corrected(&NavError {
+                    dr_n: nalgebra::Vector3::new(jump, jump, 0.0) / 2f64.sqrt(),
+                    ..Default::default()
+                })
+                .pos;
+        }
+        true
+    };
+    use navd::mech::NavState;
+    let clean = run_scenario(DRIVE, 15, |_| {}, nhc(true));
+    let dirty = common::aided::run_scenario_with_fixes(DRIVE, 15, nhc(true), &outlier);
+    let (hc, _, _) = report("clean", &clean);
+    let (hd, _, _) = report("5 % outliers", &dirty);
+    eprintln!("rejected GNSS positions: {}", dirty.stats.gnss_pos.rejected);
+    assert!(
+        dirty.stats.gnss_pos.rejected >= 80,
+        "{:?}",
+        dirty.stats.gnss_pos
+    );
+    assert!(hd <= 1.1 * hc, "{hd} vs {hc}");
+    assert_eq!(dirty.stats.reacquisitions, 0);
+
+    let shift = |f: &mut navd::gnss::GnssFix| {
+        if f.t >= 600.0 {
+            let s = NavState {
+                t: f.t,
+                pos: f.pos,
+                v_n: nalgebra::Vector3::zeros(),
+                q_b_n: Default::default(),
+            };
+            f.pos = s
+                .corrected(&NavError {
+                    dr_n: nalgebra::Vector3::new(0.0, 20.0, 0.0),
+                    ..Default::default()
+                })
+                .pos;
+        }
+        true
+    };
+    let jumped = common::aided::run_scenario_with_fixes(DRIVE, 15, nhc(true), &shift);
+    // The truth did not move, so after the re-acquisition the estimate is 20 m east of it.
+    let late: Vec<f64> = jumped
+        .epochs
+        .iter()
+        .filter(|p| p.est.t > 650.0)
+        .map(|p| -p.error().dr_n.y)
+        .collect();
+    let mean_east = late.iter().sum::<f64>() / late.len() as f64;
+    eprintln!(
+        "after the jump: reacquisitions {}, estimate {mean_east:.2} m east of the truth",
+        jumped.stats.reacquisitions
+    );
+    assert!(jumped.stats.reacquisitions >= 1);
+    assert!((mean_east - 20.0).abs() < 1.0, "{mean_east}");
+}

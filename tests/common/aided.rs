@@ -75,7 +75,18 @@ pub fn run_scenario(
     edit_scenario: impl FnOnce(&mut Scenario),
     configure: impl FnOnce(&mut AidingConfig, &NavState),
 ) -> Run {
-    run_scenario_with(path, states, edit_scenario, configure, false)
+    run_scenario_with(path, states, edit_scenario, configure, false, &|_| true)
+}
+
+/// As [`run_scenario`], with every GNSS fix passed through `edit_fix` before the filter sees
+/// it (a fix for which it returns false is dropped).
+pub fn run_scenario_with_fixes(
+    path: &str,
+    states: usize,
+    configure: impl FnOnce(&mut AidingConfig, &NavState),
+    edit_fix: &dyn Fn(&mut navd::gnss::GnssFix) -> bool,
+) -> Run {
+    run_scenario_with(path, states, |_| {}, configure, false, edit_fix)
 }
 
 /// As [`run_scenario`], with the RTS smoother applied to the epochs (the filtered ones are
@@ -86,7 +97,7 @@ pub fn run_scenario_smoothed(
     edit_scenario: impl FnOnce(&mut Scenario),
     configure: impl FnOnce(&mut AidingConfig, &NavState),
 ) -> Vec<Paired> {
-    run_scenario_with(path, states, edit_scenario, configure, true).epochs
+    run_scenario_with(path, states, edit_scenario, configure, true, &|_| true).epochs
 }
 
 fn run_scenario_with(
@@ -95,6 +106,7 @@ fn run_scenario_with(
     edit_scenario: impl FnOnce(&mut Scenario),
     configure: impl FnOnce(&mut AidingConfig, &NavState),
     smooth: bool,
+    edit_fix: &dyn Fn(&mut navd::gnss::GnssFix) -> bool,
 ) -> Run {
     let mut sc = Scenario::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
     // The filter's model is the scenario's datasheet, before any edit of the simulated sensor.
@@ -129,8 +141,10 @@ fn run_scenario_with(
         if ep.truth.speed > 0.1 && t_move.is_infinite() {
             t_move = ep.truth.t;
         }
-        if let Some(f) = ep.gnss {
-            pending.push(f);
+        if let Some(mut f) = ep.gnss {
+            if edit_fix(&mut f) {
+                pending.push(f);
+            }
         }
         let t = ep.truth.t;
         pending.retain(|f| {
