@@ -403,3 +403,46 @@ fn gnss_outliers_are_rejected_and_a_real_jump_is_reacquired() {
     assert!(jumped.stats.reacquisitions >= 1);
     assert!((mean_east - 20.0).abs() < 1.0, "{mean_east}");
 }
+
+#[test]
+fn altitude_aiding_holds_the_vertical_channel_without_gnss() {
+    // GNSS ends at 300 s; a barometer (true height plus 0.3 m white noise, 1 Hz) keeps the
+    // height error at the barometer's level, where the unaided vertical channel drifts away.
+    use rand::{RngExt, SeedableRng};
+    let stop = |f: &mut navd::gnss::GnssFix| f.t < 300.0;
+    let run = |baro: bool| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut last = f64::NEG_INFINITY;
+        let mut extra = |tr: &navd::sim::Truth| {
+            if !baro || tr.t - last < 1.0 {
+                return None;
+            }
+            last = tr.t;
+            let noise: f64 = rng.sample(rand_distr::StandardNormal);
+            Some(navd::measurements::Aid::Altitude {
+                t: tr.t,
+                t_arrival: tr.t,
+                h_m: tr.pos.h + 0.3 * noise,
+                sigma_m: 0.3,
+            })
+        };
+        let r = common::aided::run_scenario_with_extra(DRIVE, 15, nhc(true), &stop, &mut extra);
+        let late: Vec<f64> = r
+            .epochs
+            .iter()
+            .filter(|p| p.est.t > 800.0)
+            .map(|p| p.error().dr_n.z.abs())
+            .collect();
+        (
+            late.iter().copied().fold(0.0, f64::max),
+            r.stats.altitude.accepted,
+        )
+    };
+    let (with, n) = run(true);
+    let (without, _) = run(false);
+    eprintln!(
+        "height error after 500 s without GNSS: {with:.2} m with the barometer ({n} updates), {without:.2} m without"
+    );
+    assert!(with < 1.0, "{with}");
+    assert!(without > 3.0 * with, "{without} vs {with}");
+}

@@ -68,6 +68,10 @@ struct Args {
     /// GNSS input format: auto, csv, kfgins, rtklib or nmea.
     #[arg(long, default_value = "auto")]
     gnss_format: String,
+    /// Altitude or heading measurements (CSV `t_s,h_m,sigma_m` or `t_s,yaw_deg,sigma_deg`);
+    /// may be given more than once.
+    #[arg(long)]
+    aid: Vec<PathBuf>,
     /// Skip and count malformed input lines instead of stopping at the first.
     #[arg(long)]
     lenient: bool,
@@ -236,8 +240,13 @@ fn run_aided_replay(
         }
         let skipped = reader.skipped().count();
         info!(gnss = %path.display(), format = ?reader.format(), fixes = aids.len(), skipped_lines = skipped, "GNSS input");
-        sort_by_arrival(&mut aids);
     }
+    for path in &args.aid {
+        let more = navd::formats::aiding::read_aids(path)?;
+        info!(aid = %path.display(), measurements = more.len(), "aiding input");
+        aids.extend(more);
+    }
+    sort_by_arrival(&mut aids);
     let choice = match args.imu_format {
         ImuFormatArg::Auto => ImuFormatChoice::Auto,
         ImuFormatArg::Csv => ImuFormatChoice::Csv,

@@ -129,6 +129,19 @@ pub struct NhcSection {
     pub min_speed_mps: Option<f64>,
 }
 
+/// `[altitude]`: known-height aiding (barometers and other height sensors come as files,
+/// `navd-replay --aid FILE`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AltitudeSection {
+    /// The ellipsoidal height the vehicle stays at (m); absent: no known-height aiding.
+    pub known_height_m: Option<f64>,
+    /// Its one sigma (m); default 1.
+    pub sigma_m: Option<f64>,
+    /// Time between updates (s); default 1.
+    pub interval_s: Option<f64>,
+}
+
 /// How the heading is found at start, in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -192,6 +205,8 @@ pub struct AidingSections<'a> {
     pub nhc: Option<&'a NhcSection>,
     /// `[alignment]`.
     pub alignment: Option<&'a AlignmentSection>,
+    /// `[altitude]`.
+    pub altitude: Option<&'a AltitudeSection>,
 }
 
 /// The checked, SI filter configuration built from the sections.
@@ -382,6 +397,19 @@ impl AidingSections<'_> {
                     positive(v, "alignment.init_sigma", &invalid)?;
                 }
                 c.align.given = Some((state, [s[0], s[1], deg_to_rad(s[2])]));
+            }
+        }
+        if let Some(a) = self.altitude {
+            if let Some(h) = a.known_height_m {
+                finite3(&[h, 0.0, 0.0], "altitude.known_height_m", &invalid)?;
+                let k = crate::filter::config::KnownHeight {
+                    h_m: h,
+                    sigma_m: a.sigma_m.unwrap_or(1.0),
+                    interval_s: a.interval_s.unwrap_or(1.0),
+                };
+                positive(k.sigma_m, "altitude.sigma_m", &invalid)?;
+                positive(k.interval_s, "altitude.interval_s", &invalid)?;
+                c.known_height = Some(k);
             }
         }
         positive(c.align.level_time_s, "alignment.level_time_s", &invalid)?;

@@ -56,6 +56,8 @@ pub struct ReplayConfig {
     pub nhc: Option<aiding::NhcSection>,
     /// `[alignment]`.
     pub alignment: Option<aiding::AlignmentSection>,
+    /// `[altitude]`.
+    pub altitude: Option<aiding::AltitudeSection>,
 }
 
 /// Section `[init]`: the initial navigation state, in file units.
@@ -174,6 +176,7 @@ impl ReplayConfig {
             zupt: self.zupt.as_ref(),
             nhc: self.nhc.as_ref(),
             alignment: self.alignment.as_ref(),
+            altitude: self.altitude.as_ref(),
         }
     }
 

@@ -95,6 +95,17 @@ pub struct NhcConfig {
     pub min_speed_mps: f64,
 }
 
+/// Known-height aiding: the vehicle stays at one ellipsoidal height (a ship, a flat site).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KnownHeight {
+    /// The height (m).
+    pub h_m: f64,
+    /// One sigma (m).
+    pub sigma_m: f64,
+    /// Time between updates (s).
+    pub interval_s: f64,
+}
+
 /// Everything the aiding filter needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AidingConfig {
@@ -124,6 +135,8 @@ pub struct AidingConfig {
     /// Length of the windows over which the degree of observability of each state is
     /// measured (s); 0 turns the measurement off.
     pub observability_window_s: f64,
+    /// Known-height aiding, when on.
+    pub known_height: Option<KnownHeight>,
 }
 
 impl AidingConfig {
@@ -181,6 +194,7 @@ impl AidingConfig {
             },
             scalar_gate_prob: 0.9999,
             observability_window_s: 10.0,
+            known_height: None,
         }
     }
 }

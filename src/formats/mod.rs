@@ -19,6 +19,7 @@
 //! iteration with an error naming the file, the line and what is wrong; in lenient mode
 //! ([`skip`]) it is skipped and counted instead.
 
+pub mod aiding;
 pub mod comma2k19;
 pub mod error;
 pub mod filtered;

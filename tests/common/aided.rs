@@ -89,6 +89,21 @@ pub fn run_scenario_with_fixes(
     run_scenario_with(path, states, |_| {}, configure, false, edit_fix)
 }
 
+/// The extra measurements a run may get: `extra(truth)` at every epoch may return one (e.g. a
+/// barometer reading made from the true height).
+pub type Extra<'a> = &'a mut dyn FnMut(&Truth) -> Option<Aid>;
+
+/// As [`run_scenario_with_fixes`], with `extra` measurements.
+pub fn run_scenario_with_extra(
+    path: &str,
+    states: usize,
+    configure: impl FnOnce(&mut AidingConfig, &NavState),
+    edit_fix: &dyn Fn(&mut navd::gnss::GnssFix) -> bool,
+    extra: Extra,
+) -> Run {
+    run_scenario_inner(path, states, |_| {}, configure, false, edit_fix, extra)
+}
+
 /// As [`run_scenario`], with the RTS smoother applied to the epochs (the filtered ones are
 /// replaced by the smoothed).
 pub fn run_scenario_smoothed(
@@ -107,6 +122,26 @@ fn run_scenario_with(
     configure: impl FnOnce(&mut AidingConfig, &NavState),
     smooth: bool,
     edit_fix: &dyn Fn(&mut navd::gnss::GnssFix) -> bool,
+) -> Run {
+    run_scenario_inner(
+        path,
+        states,
+        edit_scenario,
+        configure,
+        smooth,
+        edit_fix,
+        &mut |_| None,
+    )
+}
+
+fn run_scenario_inner(
+    path: &str,
+    states: usize,
+    edit_scenario: impl FnOnce(&mut Scenario),
+    configure: impl FnOnce(&mut AidingConfig, &NavState),
+    smooth: bool,
+    edit_fix: &dyn Fn(&mut navd::gnss::GnssFix) -> bool,
+    extra: Extra,
 ) -> Run {
     let mut sc = Scenario::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
     // The filter's model is the scenario's datasheet, before any edit of the simulated sensor.
@@ -147,6 +182,9 @@ fn run_scenario_with(
             }
         }
         let t = ep.truth.t;
+        if let Some(a) = extra(&ep.truth) {
+            nav.push_aid(a);
+        }
         pending.retain(|f| {
             if f.t_arrival <= t {
                 nav.push_aid(Aid::Gnss(*f));

@@ -100,10 +100,15 @@ impl<const N: usize> Aiding<N> {
         let applied_new = rec.applied > kf.last_applied;
         let zupt_due = self.stationary && rec.raw.t - kf.last_zupt >= self.cfg.zupt.interval_s;
         let nhc_due = self.cfg.nhc.enabled && rec.raw.t - kf.last_nhc >= self.cfg.nhc.interval_s;
+        let height_due = self
+            .cfg
+            .known_height
+            .is_some_and(|k| rec.raw.t - kf.last_height >= k.interval_s);
         if kf.since_prop >= self.cfg.cov_decimation
             || applied_new
             || kf.updated
             || zupt_due
+            || height_due
             || nhc_due
         {
             kf.propagate_to(rec.raw.t, rec, &self.model, &mut self.prop);
@@ -140,6 +145,12 @@ impl<const N: usize> Aiding<N> {
             );
             self.stats.nhc.count(&out);
             kf.last_nhc = rec.raw.t;
+        }
+        if let (true, Some(k)) = (height_due, self.cfg.known_height) {
+            let gate = chi2_gate(1, self.cfg.scalar_gate_prob);
+            let out = kf.fuse(&altitude::altitude(&prior, k.h_m, k.sigma_m), gate);
+            self.stats.altitude.count(&out);
+            kf.last_height = rec.raw.t;
         }
         // 5. Issue what was learnt, carried to the newest record.
         if kf.updated {

@@ -66,6 +66,7 @@ pub(super) struct KfState<const N: usize> {
     pub gnss_rejects_in_row: u32,
     pub last_zupt: f64,
     pub last_nhc: f64,
+    pub last_height: f64,
     /// An update happened since the last correction was issued.
     pub updated: bool,
     /// The forward-pass log for the smoother, when smoothing.
@@ -93,6 +94,7 @@ impl<const N: usize> KfState<N> {
             gnss_rejects_in_row: 0,
             last_zupt: f64::NEG_INFINITY,
             last_nhc: f64::NEG_INFINITY,
+            last_height: f64::NEG_INFINITY,
             updated: false,
             log: None,
             obs: None,
