@@ -252,8 +252,24 @@ fn run_aided_replay(
         ImuFormatArg::Csv => ImuFormatChoice::Csv,
         ImuFormatArg::Kfgins => ImuFormatChoice::KfGins,
     };
-    let imu = ImuReader::open(&args.imu, choice, NonFinitePolicy::Pass)?.with_lenient(args.lenient);
+    let file = std::fs::File::open(&args.imu)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.imu.display()))?;
+    let total_bytes = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let bytes_read = Arc::new(AtomicU64::new(0));
+    let counted = Counting {
+        inner: file,
+        count: Arc::clone(&bytes_read),
+    };
     let imu_name = args.imu.display().to_string();
+    let imu = ImuReader::new(
+        BufReader::with_capacity(READ_BUFFER, counted),
+        imu_name.clone(),
+        choice,
+        NonFinitePolicy::Pass,
+    )?
+    .with_lenient(args.lenient);
+    let progress = (std::io::stderr().is_terminal() && !args.quiet && total_bytes > 0)
+        .then(|| Progress::start(bytes_read, total_bytes));
     let nominal = NominalConfig {
         mech: cfg.mechanization.frame,
         ..NominalConfig::default()
@@ -319,6 +335,7 @@ fn run_aided_replay(
             &mut out,
         )?
     };
+    drop(progress);
     let wall = started.elapsed().as_secs_f64();
     let f = summary.filter;
     info!(
