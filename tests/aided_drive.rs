@@ -446,3 +446,37 @@ fn altitude_aiding_holds_the_vertical_channel_without_gnss() {
     assert!(with < 1.0, "{with}");
     assert!(without > 3.0 * with, "{without} vs {with}");
 }
+
+#[test]
+fn a_navigation_grade_imu_gyrocompasses_at_rest() {
+    // Gyros good enough to see the Earth rate: the filter decides from the configured noise to
+    // gyrocompass, starts at rest with the heading, within three of its predicted sigmas.
+    let spec: navd::imu::ImuErrorSpec = toml::from_str(
+        "[gyro]\nbias_deg_per_h = 0.005\narw_deg_per_sqrt_h = 0.002\n[accel]\nbias_mg = 0.025\nvrw_m_per_s_per_sqrt_h = 0.003\n",
+    )
+    .unwrap();
+    let errors = spec.to_si().unwrap();
+    let run = run_scenario(
+        "config/sim/static.toml",
+        15,
+        |sc| sc.imu.errors = errors,
+        |c, _| {
+            let lever = c.gnss.lever_arm_b;
+            *c = navd::filter::config::AidingConfig::defaults(errors, c.imu_dt);
+            c.gnss.lever_arm_b = lever;
+        },
+    );
+    let first = run
+        .epochs
+        .iter()
+        .find(|p| p.running())
+        .expect("the filter starts at rest");
+    let yaw = first.euler_error_deg()[2];
+    let sigma = first.est.p_nav[(8, 8)].sqrt().to_degrees();
+    eprintln!(
+        "gyrocompassed at {:.1} s: heading error {yaw:.3} deg, sigma {sigma:.3} deg",
+        first.est.t
+    );
+    assert!(first.truth.speed == 0.0 && first.est.t < 20.0);
+    assert!(sigma < 1.0 && yaw.abs() < 3.0 * sigma, "{yaw} vs {sigma}");
+}
