@@ -233,7 +233,9 @@ fn covariance_propagation_at_an_eighth_of_the_imu_rate_changes_nothing() {
             .filter(|p| p.running())
             .map(nees)
             .collect();
-        (h, rp, y, v.iter().sum::<f64>() / v.len() as f64)
+        let nees = v.iter().sum::<f64>() / v.len() as f64;
+        println!("covariance every {dec} epochs: horizontal RMS {h:.6} m, NEES mean {nees:.6}");
+        (h, rp, y, nees)
     };
     let a = stats(1);
     let b = stats(8);

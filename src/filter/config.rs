@@ -118,7 +118,8 @@ pub struct AidingConfig {
     pub horizon_s: f64,
     /// A correction takes effect this long after the newest IMU epoch when it is issued (s).
     pub apply_delay_s: f64,
-    /// Covariance propagated every this many IMU epochs.
+    /// Covariance propagated every this many IMU epochs (default 8: at 200 Hz, 25 Hz, which
+    /// changes no estimate or NEES by 1 % against every epoch; `tests/aided_drive.rs`).
     pub cov_decimation: usize,
     /// Rotation from the IMU body frame to the vehicle frame.
     pub c_b_v: Matrix3<f64>,
@@ -151,7 +152,7 @@ impl AidingConfig {
             imu_dt,
             horizon_s: 0.5,
             apply_delay_s: 0.02,
-            cov_decimation: 4,
+            cov_decimation: 8,
             c_b_v: Matrix3::identity(),
             align: AlignConfig {
                 given: None,

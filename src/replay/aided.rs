@@ -74,15 +74,17 @@ pub fn run_aided<S: Sink<FilteredEpoch>>(
         nav.step(&inc);
         epochs += 1;
         nav.drain_epochs_into(&mut out);
-        for e in out.drain(..) {
-            sink.write(&e)?;
+        // By reference: a filtered epoch is about 1 KB, a move out of the vector is a copy.
+        for e in &out {
+            sink.write(e)?;
             written += 1;
         }
+        out.clear();
     }
     nav.finish();
     nav.drain_epochs_into(&mut out);
-    for e in out.drain(..) {
-        sink.write(&e)?;
+    for e in &out {
+        sink.write(e)?;
         written += 1;
     }
     sink.finish()?;

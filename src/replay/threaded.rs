@@ -3,8 +3,9 @@
 //! thread, so that both overlap with the navigation, which stays sequential on the calling
 //! thread.
 //!
-//! Items travel in batches of 1024 over bounded channels: one allocation and one channel
-//! operation per batch, none per item.
+//! Items travel in batches of 1024 over bounded channels: one channel operation per batch, none
+//! per item. The sink's thread sends its emptied batches back, so after the first few the
+//! solution batches are reused, not allocated (a fresh megabyte per batch costs page faults).
 
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
@@ -13,8 +14,28 @@ use super::sink::Sink;
 use crate::formats::WriteError;
 use crate::mech::NavState;
 
-/// Items per batch.
+/// Items per batch (at most).
 const BATCH: usize = 1024;
+/// Bytes per batch, at most: a batch should still be in the cache when the other thread reads
+/// it (a filtered epoch is about 1 KB, so 1024 of them would not be).
+const BATCH_BYTES: usize = 64 * 1024;
+
+/// Items per batch for items of type `T`: [`BATCH`], or fewer for large items.
+const fn batch_len<T>() -> usize {
+    let n = BATCH_BYTES
+        / (if size_of::<T>() == 0 {
+            1
+        } else {
+            size_of::<T>()
+        });
+    if n < 16 {
+        16
+    } else if n > BATCH {
+        BATCH
+    } else {
+        n
+    }
+}
 /// Batches in flight (bounds the memory use and the read-ahead).
 const IN_FLIGHT: usize = 8;
 
@@ -42,9 +63,10 @@ impl<T: Send + 'static> Threaded<T> {
             .spawn(move || {
                 let mut it = iter.into_iter();
                 loop {
-                    let mut batch = Vec::with_capacity(BATCH);
-                    batch.extend(it.by_ref().take(BATCH));
-                    let last = batch.len() < BATCH;
+                    let n = batch_len::<T>();
+                    let mut batch = Vec::with_capacity(n);
+                    batch.extend(it.by_ref().take(n));
+                    let last = batch.len() < n;
                     if full_tx.send(batch).is_err() || last {
                         return;
                     }
@@ -91,6 +113,8 @@ impl<T> Iterator for Threaded<T> {
 #[derive(Debug)]
 pub struct ThreadedSink<S, T = NavState> {
     tx: Option<SyncSender<Vec<T>>>,
+    /// Emptied batches coming back from the writer thread.
+    spare: Receiver<Vec<T>>,
     batch: Vec<T>,
     handle: Option<JoinHandle<Result<S, WriteError>>>,
     inner: Option<S>,
@@ -100,20 +124,25 @@ impl<T: Copy + Send + 'static, S: Sink<T> + Send + 'static> ThreadedSink<S, T> {
     /// Starts the writing thread around `inner`.
     pub fn spawn(mut inner: S) -> std::io::Result<Self> {
         let (tx, rx) = sync_channel::<Vec<T>>(IN_FLIGHT);
+        let (spare_tx, spare) = sync_channel::<Vec<T>>(IN_FLIGHT + 1);
         let handle = std::thread::Builder::new()
             .name("navd-writer".into())
             .spawn(move || {
-                for batch in rx {
+                for mut batch in rx {
                     for s in &batch {
                         inner.write(s)?;
                     }
+                    batch.clear();
+                    // Full or closed: the batch is simply dropped.
+                    let _ = spare_tx.try_send(batch);
                 }
                 inner.finish()?;
                 Ok(inner)
             })?;
         Ok(Self {
             tx: Some(tx),
-            batch: Vec::with_capacity(BATCH),
+            spare,
+            batch: Vec::with_capacity(batch_len::<T>()),
             handle: Some(handle),
             inner: None,
         })
@@ -138,7 +167,11 @@ impl<T: Copy + Send + 'static, S: Sink<T> + Send + 'static> ThreadedSink<S, T> {
     }
 
     fn send(&mut self) -> Result<(), WriteError> {
-        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        let next = self
+            .spare
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(batch_len::<T>()));
+        let batch = std::mem::replace(&mut self.batch, next);
         let sent = match &self.tx {
             Some(tx) => tx.send(batch).is_ok(),
             None => false,
@@ -160,7 +193,7 @@ impl<T: Copy + Send + 'static, S: Sink<T> + Send + 'static> Sink<T> for Threaded
     #[inline]
     fn write(&mut self, s: &T) -> Result<(), WriteError> {
         self.batch.push(*s);
-        if self.batch.len() >= BATCH {
+        if self.batch.len() >= batch_len::<T>() {
             self.send()?;
         }
         Ok(())

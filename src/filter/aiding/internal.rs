@@ -8,7 +8,7 @@ use super::Aiding;
 use super::kf::KfState;
 use crate::errstate::layout::{POS, VEL};
 use crate::filter::records::{CorrectionKind, EpochRecord, split_error};
-use crate::filter::update::{UpdateOutcome, chi2_gate};
+use crate::filter::update::UpdateOutcome;
 use crate::gnss::GnssFix;
 use crate::measurements::stationary::window_stats;
 use crate::measurements::{Aid, Prior, altitude, gnss, heading, nhc, zero_motion};
@@ -124,7 +124,7 @@ impl<const N: usize> Aiding<N> {
         };
         let speed = (rec.state.v_n + kf.dx.fixed_rows::<3>(VEL)).norm();
         if zupt_due && self.cfg.zupt.enabled && speed <= self.cfg.zupt.max_speed_mps {
-            let gate = chi2_gate(3, self.cfg.gnss.gate_prob);
+            let gate = self.gates.dof3;
             let out = kf.fuse(&zero_motion::zupt(&prior, self.cfg.zupt.sigma_mps), gate);
             self.stats.zupt.count(&out);
             if self.cfg.zupt.zaru {
@@ -138,7 +138,7 @@ impl<const N: usize> Aiding<N> {
             kf.last_zupt = rec.raw.t;
         }
         if nhc_due && !self.stationary && speed >= self.cfg.nhc.min_speed_mps {
-            let gate = chi2_gate(2, self.cfg.gnss.gate_prob);
+            let gate = self.gates.dof2;
             let out = kf.fuse(
                 &nhc::nhc(&prior, &self.cfg.c_b_v, self.cfg.nhc.sigma_mps),
                 gate,
@@ -147,7 +147,7 @@ impl<const N: usize> Aiding<N> {
             kf.last_nhc = rec.raw.t;
         }
         if let (true, Some(k)) = (height_due, self.cfg.known_height) {
-            let gate = chi2_gate(1, self.cfg.scalar_gate_prob);
+            let gate = self.gates.scalar;
             let out = kf.fuse(&altitude::altitude(&prior, k.h_m, k.sigma_m), gate);
             self.stats.altitude.count(&out);
             kf.last_height = rec.raw.t;
@@ -183,7 +183,7 @@ impl<const N: usize> Aiding<N> {
         match m {
             Aid::Gnss(raw) => {
                 let fix = self.scaled_fix(raw);
-                let gate = chi2_gate(3, self.cfg.gnss.gate_prob);
+                let gate = self.gates.dof3;
                 let lever = self.cfg.gnss.lever_arm_b;
                 if self.cfg.gnss.position {
                     let inn = gnss::position::<N>(prior, &fix, &lever);
@@ -212,14 +212,14 @@ impl<const N: usize> Aiding<N> {
             }
             Aid::Altitude { h_m, sigma_m, .. } => {
                 let inn = altitude::altitude::<N>(prior, *h_m, *sigma_m);
-                let out = kf.fuse(&inn, chi2_gate(1, self.cfg.scalar_gate_prob));
+                let out = kf.fuse(&inn, self.gates.scalar);
                 self.stats.altitude.count(&out);
             }
             Aid::Heading {
                 yaw_rad, sigma_rad, ..
             } => {
                 let inn = heading::heading::<N>(prior, *yaw_rad, *sigma_rad);
-                let out = kf.fuse(&inn, chi2_gate(1, self.cfg.scalar_gate_prob));
+                let out = kf.fuse(&inn, self.gates.scalar);
                 self.stats.heading.count(&out);
             }
         }

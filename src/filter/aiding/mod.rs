@@ -30,6 +30,7 @@ use super::config::AidingConfig;
 use super::records::{Correction, CorrectionKind, EpochRecord};
 use super::sensors::SensorEstimates;
 use crate::errstate::{CovPropagator, ErrorModel};
+use crate::filter::update::chi2_gate;
 use crate::measurements::Aid;
 use crate::mech::NavState;
 use align::Phase;
@@ -191,6 +192,17 @@ pub struct Aiding<const N: usize> {
     last_detect: f64,
     /// Keep the forward-pass log for the smoother.
     smooth: bool,
+    /// Chi-square gates (NIS thresholds), computed once: 3 and 2 degrees of freedom at the
+    /// GNSS gate probability, 1 at the scalar one.
+    gates: Gates,
+}
+
+/// NIS thresholds of the gated updates.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Gates {
+    pub(super) dof3: f64,
+    pub(super) dof2: f64,
+    pub(super) scalar: f64,
 }
 
 impl<const N: usize> Aiding<N> {
@@ -221,6 +233,11 @@ impl<const N: usize> Aiding<N> {
             window_w_mean: nalgebra::Vector3::zeros(),
             last_detect: f64::NEG_INFINITY,
             smooth: false,
+            gates: Gates {
+                dof3: chi2_gate(3, cfg.gnss.gate_prob),
+                dof2: chi2_gate(2, cfg.gnss.gate_prob),
+                scalar: chi2_gate(1, cfg.scalar_gate_prob),
+            },
         }
     }
 
@@ -341,10 +358,9 @@ impl<const N: usize> Aiding<N> {
     fn process(&mut self, i: usize) {
         let rec = self.ring[i];
         let prev = if i > 0 { Some(self.ring[i - 1]) } else { None };
-        // The detector runs at every record while aligning, and at the ZUPT rate once running
-        // (its only users then are the ZUPT decision and the status).
-        let running = matches!(self.phase, Phase::Running(_));
-        if !running || rec.raw.t - self.last_detect >= self.cfg.zupt.interval_s - 1e-9 {
+        // The detector runs at the ZUPT rate (`interval_s`), in every phase: its window (1 s by
+        // default, centred) is much longer than that, so levelling loses nothing by it.
+        if rec.raw.t - self.last_detect >= self.cfg.zupt.interval_s - 1e-9 {
             self.stationary = self.detect_stationary(i);
             self.last_detect = rec.raw.t;
         }
