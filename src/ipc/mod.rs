@@ -1,0 +1,3 @@
+//! Inter-process communication over iceoryx2: the message layouts ([`abi`]).
+
+pub mod abi;
