@@ -86,6 +86,19 @@ impl AnyAiding {
         each!(self, a => a.phase())
     }
 
+    /// Moves the issued corrections to `out` (the daemon's aiding thread sends them on).
+    pub fn drain_corrections_into(&mut self, out: &mut Vec<super::records::Correction>) {
+        each!(self, a => out.extend(a.drain_corrections()))
+    }
+
+    /// Number of error states (15 or 21).
+    pub fn states(&self) -> u32 {
+        match self {
+            AnyAiding::S15(_) => 15,
+            AnyAiding::S21(_) => 21,
+        }
+    }
+
     /// Moves the issued corrections to `nominal`.
     pub fn forward_corrections(&mut self, nominal: &mut Nominal) {
         each!(self, a => for c in a.drain_corrections() { nominal.push_correction(c) })

@@ -29,6 +29,7 @@ pub mod imu;
 pub mod nav;
 mod out;
 pub mod skip;
+pub mod solution;
 pub mod text;
 
 pub use error::{LineError, ReadError, WriteError};

@@ -1,0 +1,144 @@
+//! The mechanization thread: pops IMU increments, applies the aiding thread's corrections at
+//! their epochs (never waiting for them), integrates, hands the epoch record to the aiding
+//! thread and publishes the solution.
+//!
+//! Per sample, in order: take the corrections and the filter view that have arrived (two
+//! lock-free queues, no waiting); [`Nominal::step`] (sensor-error removal, mechanization, due
+//! corrections); push the record to the aiding thread (a full queue drops it and counts);
+//! build and publish the solution every `solution_every` samples; record the own-work latency
+//! (pop to publish) and the arrival-to-publish latency. Nothing here allocates, locks or makes
+//! a system call except the publish (and waking the aiding thread when it sleeps).
+
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use crate::filter::nominal::Nominal;
+use crate::ipc::abi::{NavSolution, solution_flags};
+
+use super::clock::monotonic_ns;
+use super::latency::Recorder;
+use super::shared::Shared;
+use super::solution::{FilterView, solution};
+use super::wait::{Waiter, Wake};
+
+/// Where solutions go (the iceoryx2 publisher in the daemon; a collector in tests).
+pub trait SolutionSink {
+    /// Publishes one solution; false if it could not be sent (counted, never retried).
+    fn publish(&mut self, s: &NavSolution) -> bool;
+}
+
+/// Latency recorders of the mechanization thread.
+#[derive(Debug)]
+pub struct MechLatency {
+    /// Pop to publish (the thread's own work).
+    pub own: Recorder,
+    /// Ingest arrival to publish.
+    pub arrival: Recorder,
+}
+
+/// Runs the mechanization loop until a stop is requested, or the IMU source has ended and the
+/// queue is empty.
+pub fn run(
+    mut nominal: Nominal,
+    sink: &mut dyn SolutionSink,
+    shared: Arc<Shared>,
+    waiter: Waiter,
+    wake_aiding: Wake,
+    mut latency: MechLatency,
+) {
+    waiter.register();
+    let c = &shared.mech;
+    let mut view = FilterView::NONE;
+    let mut seq = 0u64;
+    let mut last: Option<NavSolution> = None;
+    let mut lost_announced = false;
+    let mut last_hand_over = monotonic_ns();
+    let total_rejected = |s: &Shared| s.ingest.rejected.iter().map(|r| r.get()).sum::<u64>();
+    loop {
+        let ready = || {
+            !shared.imu_queue.is_empty()
+                || shared.stopping()
+                || shared.imu_lost.load(Ordering::Relaxed) != lost_announced
+                || shared.imu_ended.load(Ordering::Relaxed)
+        };
+        waiter.wait_until(ready, Duration::from_millis(100));
+        if shared.stopping() {
+            break;
+        }
+        while let Some(s) = shared.imu_queue.pop() {
+            let t0 = monotonic_ns();
+            while let Some(corr) = shared.correction_queue.pop() {
+                nominal.push_correction(corr);
+            }
+            while let Some(v) = shared.view_queue.pop() {
+                view = v;
+            }
+            let rec = nominal.step(&s.inc);
+            match shared.record_queue.push(rec) {
+                Ok(()) => {
+                    c.record_queue_high_water
+                        .max(shared.record_queue.len() as u64);
+                    wake_aiding.wake();
+                }
+                Err(_) => c.record_queue_full.add(1),
+            }
+            c.epochs.add(1);
+            let every = shared.solution_every.load(Ordering::Relaxed);
+            if c.epochs.get() % every == 0 {
+                let mut sol = solution(&rec, &view, &s.meta, 0, total_rejected(&shared));
+                sol.seq = seq;
+                seq += 1;
+                sol.t_publish_ns = monotonic_ns();
+                if sink.publish(&sol) {
+                    c.published.add(1);
+                } else {
+                    c.publish_failed.add(1);
+                }
+                last = Some(sol);
+                let t1 = monotonic_ns();
+                latency.own.record(t1 - t0);
+                latency.arrival.record(t1 - s.meta.t_arrival_ns);
+            }
+            let ns = nominal.stats();
+            c.corrections_applied.set(ns.applied);
+            c.corrections_late.set(ns.late);
+            c.corrections_dropped.set(ns.dropped);
+            lost_announced = false;
+            if t0 - last_hand_over >= 250_000_000 {
+                latency.own.hand_over();
+                latency.arrival.hand_over();
+                last_hand_over = t0;
+            }
+        }
+        // The IMU fell silent: say so once, with the last solution marked lost and invalid.
+        let lost = shared.imu_lost.load(Ordering::Acquire);
+        if lost && !lost_announced {
+            lost_announced = true;
+            if let Some(mut sol) = last {
+                sol.flags |= solution_flags::IMU_LOST | solution_flags::INVALID;
+                sol.flags &= !(solution_flags::ALIGNED | solution_flags::GNSS_AIDED);
+                sol.seq = seq;
+                seq += 1;
+                sol.t_publish_ns = monotonic_ns();
+                if sink.publish(&sol) {
+                    c.published.add(1);
+                } else {
+                    c.publish_failed.add(1);
+                }
+            }
+        }
+        let now = monotonic_ns();
+        if now - last_hand_over >= 250_000_000 {
+            latency.own.hand_over();
+            latency.arrival.hand_over();
+            last_hand_over = now;
+        }
+        if shared.imu_ended.load(Ordering::Acquire) && shared.imu_queue.is_empty() {
+            break;
+        }
+    }
+    // The aiding thread finishes the records it has, then stops.
+    shared.mech_done.store(true, Ordering::Release);
+    wake_aiding.wake();
+}

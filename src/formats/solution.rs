@@ -1,0 +1,338 @@
+//! The solution CSV: every field of [`NavSolution`], one row per solution, written by
+//! `navd-echo --csv` (what a subscriber received from the daemon) and by `navd-replay
+//! --out-format solution` (what the same input gives offline).
+//!
+//! One header line ([`SOLUTION_COLUMNS`]); integers in decimal, floating-point numbers as the
+//! shortest decimal that reads back to the same `f64` (`NaN`, `inf`), so two files can be
+//! compared number for number. Units are those of the ABI (radians, SI), in the column names.
+
+use std::io::Write;
+use std::path::Path;
+
+use super::error::{LineError, ReadError, WriteError};
+use super::fixed::{push_shortest, push_u64};
+use crate::ipc::abi::{LAYOUT_VERSION, NavSolution};
+
+/// Columns of the solution CSV, in file order.
+pub const SOLUTION_COLUMNS: [&str; 46] = [
+    "seq",
+    "flags",
+    "phase",
+    "t_imu_ns",
+    "t_arrival_ns",
+    "t_publish_ns",
+    "t_imu_send_ns",
+    "gps_week",
+    "gps_tow_s",
+    "lat_rad",
+    "lon_rad",
+    "h_m",
+    "vn_mps",
+    "ve_mps",
+    "vd_mps",
+    "qw",
+    "qx",
+    "qy",
+    "qz",
+    "roll_rad",
+    "pitch_rad",
+    "yaw_rad",
+    "w_x_rps",
+    "w_y_rps",
+    "w_z_rps",
+    "f_x_mps2",
+    "f_y_mps2",
+    "f_z_mps2",
+    "bias_acc_x_mps2",
+    "bias_acc_y_mps2",
+    "bias_acc_z_mps2",
+    "bias_gyro_x_rps",
+    "bias_gyro_y_rps",
+    "bias_gyro_z_rps",
+    "sigma_pn_m",
+    "sigma_pe_m",
+    "sigma_pd_m",
+    "sigma_vn_mps",
+    "sigma_ve_mps",
+    "sigma_vd_mps",
+    "sigma_att_n_rad",
+    "sigma_att_e_rad",
+    "sigma_att_d_rad",
+    "coasting_s",
+    "rejected_measurements",
+    "rejected_imu_samples",
+];
+
+fn push_i64(buf: &mut Vec<u8>, v: i64) {
+    if v < 0 {
+        buf.push(b'-');
+    }
+    push_u64(buf, v.unsigned_abs());
+}
+
+/// Appends one row (with its newline) to `buf`.
+pub fn push_row(buf: &mut Vec<u8>, s: &NavSolution) {
+    let floats: [&[f64]; 12] = [
+        &[s.gps_tow_s, s.lat_rad, s.lon_rad, s.h_m],
+        &s.v_n_mps,
+        &s.q_b_n,
+        &s.euler_rad,
+        &s.w_ib_b_rps,
+        &s.f_b_mps2,
+        &s.bias_acc_mps2,
+        &s.bias_gyro_rps,
+        &s.sigma_pos_n_m,
+        &s.sigma_vel_n_mps,
+        &s.sigma_att_n_rad,
+        &[s.coasting_s],
+    ];
+    push_u64(buf, s.seq);
+    for v in [u64::from(s.flags), u64::from(s.phase)] {
+        buf.push(b',');
+        push_u64(buf, v);
+    }
+    for v in [s.t_imu_ns, s.t_arrival_ns, s.t_publish_ns, s.t_imu_send_ns] {
+        buf.push(b',');
+        push_i64(buf, v);
+    }
+    buf.push(b',');
+    push_i64(buf, i64::from(s.gps_week));
+    for x in floats.iter().flat_map(|a| a.iter()) {
+        buf.push(b',');
+        push_shortest(buf, *x);
+    }
+    for v in [s.rejected_measurements, s.rejected_imu_samples] {
+        buf.push(b',');
+        push_u64(buf, v);
+    }
+    buf.push(b'\n');
+}
+
+/// Writes solution rows to a file.
+pub struct SolutionWriter<W: Write> {
+    out: W,
+    buf: Vec<u8>,
+    file: String,
+}
+
+impl SolutionWriter<std::io::BufWriter<std::fs::File>> {
+    /// Creates `path` and writes the header.
+    pub fn create(path: impl AsRef<Path>) -> Result<Self, WriteError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let f = std::fs::File::create(path).map_err(|source| WriteError {
+            file: file.clone(),
+            source,
+        })?;
+        Self::new(std::io::BufWriter::with_capacity(1 << 16, f), file)
+    }
+}
+
+impl<W: Write> SolutionWriter<W> {
+    /// Writes the header to `out`; `file` names it in errors.
+    pub fn new(mut out: W, file: String) -> Result<Self, WriteError> {
+        let header = SOLUTION_COLUMNS.join(",") + "\n";
+        out.write_all(header.as_bytes())
+            .map_err(|source| WriteError {
+                file: file.clone(),
+                source,
+            })?;
+        Ok(Self {
+            out,
+            buf: Vec::with_capacity(1024),
+            file,
+        })
+    }
+
+    /// Writes one solution.
+    pub fn write(&mut self, s: &NavSolution) -> Result<(), WriteError> {
+        self.buf.clear();
+        push_row(&mut self.buf, s);
+        self.out.write_all(&self.buf).map_err(|source| WriteError {
+            file: self.file.clone(),
+            source,
+        })
+    }
+
+    /// Flushes the output.
+    pub fn flush(&mut self) -> Result<(), WriteError> {
+        self.out.flush().map_err(|source| WriteError {
+            file: self.file.clone(),
+            source,
+        })
+    }
+}
+
+/// Reads a whole solution CSV (tests and comparisons), checking the header and every number.
+pub fn read_solutions(path: impl AsRef<Path>) -> Result<Vec<NavSolution>, ReadError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ReadError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    let mut lines = text.lines().enumerate();
+    let header = SOLUTION_COLUMNS.join(",");
+    match lines.next() {
+        Some((_, h)) if h.trim_end() == header => {}
+        Some((_, h)) => {
+            return Err(ReadError::Line {
+                file,
+                line: 1,
+                reason: LineError::Header {
+                    expected: header,
+                    found: h.to_string(),
+                },
+            });
+        }
+        None => {
+            return Err(ReadError::Empty {
+                file,
+                what: "header",
+            });
+        }
+    }
+    let mut out = Vec::new();
+    for (i, line) in lines {
+        let n = i as u64 + 1;
+        let cols: Vec<&str> = line.trim_end().split(',').collect();
+        if cols.len() != SOLUTION_COLUMNS.len() {
+            return Err(ReadError::Line {
+                file,
+                line: n,
+                reason: LineError::ColumnCount {
+                    expected: SOLUTION_COLUMNS.len(),
+                    found: cols.len(),
+                },
+            });
+        }
+        let bad = |k: usize| ReadError::Line {
+            file: file.clone(),
+            line: n,
+            reason: LineError::BadNumber {
+                column: k + 1,
+                name: SOLUTION_COLUMNS[k],
+                text: cols[k].to_string(),
+            },
+        };
+        let u = |k: usize| cols[k].parse::<u64>().map_err(|_| bad(k));
+        let i = |k: usize| cols[k].parse::<i64>().map_err(|_| bad(k));
+        let f = |k: usize| cols[k].parse::<f64>().map_err(|_| bad(k));
+        let f3 = |k: usize| -> Result<[f64; 3], ReadError> { Ok([f(k)?, f(k + 1)?, f(k + 2)?]) };
+        let small = |k: usize| u32::try_from(u(k)?).map_err(|_| bad(k));
+        out.push(NavSolution {
+            layout_version: LAYOUT_VERSION,
+            seq: u(0)?,
+            flags: small(1)?,
+            phase: small(2)?,
+            t_imu_ns: i(3)?,
+            t_arrival_ns: i(4)?,
+            t_publish_ns: i(5)?,
+            t_imu_send_ns: i(6)?,
+            gps_week: i32::try_from(i(7)?).map_err(|_| bad(7))?,
+            gps_tow_s: f(8)?,
+            lat_rad: f(9)?,
+            lon_rad: f(10)?,
+            h_m: f(11)?,
+            v_n_mps: f3(12)?,
+            q_b_n: [f(15)?, f(16)?, f(17)?, f(18)?],
+            euler_rad: f3(19)?,
+            w_ib_b_rps: f3(22)?,
+            f_b_mps2: f3(25)?,
+            bias_acc_mps2: f3(28)?,
+            bias_gyro_rps: f3(31)?,
+            sigma_pos_n_m: f3(34)?,
+            sigma_vel_n_mps: f3(37)?,
+            sigma_att_n_rad: f3(40)?,
+            coasting_s: f(43)?,
+            rejected_measurements: u(44)?,
+            rejected_imu_samples: u(45)?,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_solution_round_trips_exactly_through_the_csv() {
+        let s = NavSolution {
+            layout_version: LAYOUT_VERSION,
+            flags: 0b1010,
+            seq: u64::MAX - 3,
+            t_imu_ns: -5,
+            t_arrival_ns: i64::MAX,
+            t_publish_ns: i64::MIN + 1,
+            t_imu_send_ns: 0,
+            gps_week: -1,
+            phase: 3,
+            gps_tow_s: f64::NAN,
+            lat_rad: 0.1_f64.next_up(),
+            lon_rad: -std::f64::consts::PI,
+            h_m: 1e-300,
+            v_n_mps: [1.0 / 3.0, -0.0, 5e-324],
+            q_b_n: [0.5, -0.5, 0.5, -0.5],
+            euler_rad: [1.0, 2.0, 3.0],
+            w_ib_b_rps: [7.29e-5, 0.0, -1.0],
+            f_b_mps2: [0.0, 0.0, -9.80665],
+            bias_acc_mps2: [1e-3, 2e-3, 3e-3],
+            bias_gyro_rps: [1e-7, -1e-7, 0.0],
+            sigma_pos_n_m: [f64::NAN; 3],
+            sigma_vel_n_mps: [0.1; 3],
+            sigma_att_n_rad: [1e-4; 3],
+            coasting_s: f64::INFINITY,
+            rejected_measurements: 12,
+            rejected_imu_samples: 0,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.csv");
+        let mut w = SolutionWriter::create(&p).unwrap();
+        w.write(&s).unwrap();
+        w.flush().unwrap();
+        drop(w);
+        let back = read_solutions(&p).unwrap();
+        assert_eq!(back.len(), 1);
+        let b = back[0];
+        // NaN != NaN: compare bit patterns of every float, the integers directly.
+        let bits = |x: &NavSolution| {
+            let mut v = vec![x.gps_tow_s, x.lat_rad, x.lon_rad, x.h_m, x.coasting_s];
+            for a in [
+                &x.v_n_mps[..],
+                &x.q_b_n,
+                &x.euler_rad,
+                &x.w_ib_b_rps,
+                &x.f_b_mps2,
+                &x.bias_acc_mps2,
+                &x.bias_gyro_rps,
+                &x.sigma_pos_n_m,
+                &x.sigma_vel_n_mps,
+                &x.sigma_att_n_rad,
+            ] {
+                v.extend_from_slice(a);
+            }
+            v.iter().map(|f| f.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&b), bits(&s));
+        assert_eq!(
+            (
+                b.seq,
+                b.flags,
+                b.phase,
+                b.t_imu_ns,
+                b.t_arrival_ns,
+                b.t_publish_ns
+            ),
+            (
+                s.seq,
+                s.flags,
+                s.phase,
+                s.t_imu_ns,
+                s.t_arrival_ns,
+                s.t_publish_ns
+            )
+        );
+        assert_eq!((b.gps_week, b.rejected_measurements), (-1, 12));
+    }
+}
