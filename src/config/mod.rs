@@ -28,6 +28,7 @@ use crate::earth::Geodetic;
 use crate::mech::{MechKind, NavState};
 
 pub mod aiding;
+pub mod lines;
 
 /// The whole replay configuration.
 ///

@@ -12,4 +12,5 @@ pub mod shared;
 pub mod solution;
 pub mod source;
 pub mod status;
+pub mod supervisor;
 pub mod wait;

@@ -1,0 +1,150 @@
+//! The main thread's work while the pipeline runs: signals, the 1 Hz status, systemd's
+//! notifications and watchdog.
+//!
+//! - `SIGINT`/`SIGTERM`: stop. The threads see the stop flag within their 100 ms wait; no
+//!   output is left half-written (a solution is published whole or not at all).
+//! - `SIGHUP`: reload what can change at run time (the caller's `reload` closure: the
+//!   publishing decimation and the log level); everything else needs a restart, and the
+//!   reload says which keys differ.
+//! - systemd (`Type=notify`): `READY=1` once the pipeline runs (the services exist and every
+//!   thread has started), `STATUS=` once per status period, `WATCHDOG=1` at half the watchdog
+//!   interval but only while the mechanization thread is making progress and the IMU is not
+//!   lost (a stalled pipeline or a silent IMU lets systemd's watchdog fire), `STOPPING=1` on
+//!   shutdown. Without `NOTIFY_SOCKET` these are no-ops.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use sd_notify::NotifyState;
+
+use crate::ipc::abi::NavStatus;
+
+use super::pipeline::Pipeline;
+use super::status::{StatusBuilder, status_line};
+
+/// Where the status goes (the iceoryx2 publisher; a collector in tests).
+pub trait StatusSink {
+    /// Publishes one status; false if it could not be sent.
+    fn publish(&mut self, s: &NavStatus) -> bool;
+}
+
+/// Why the supervisor returned.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Exit {
+    /// A signal asked to stop.
+    Signal,
+    /// The IMU source ended and everything was processed.
+    InputEnded,
+    /// A thread failed (the message says how).
+    Failed(String),
+}
+
+/// Signal flags registered with the OS.
+#[derive(Debug)]
+pub struct Signals {
+    term: Arc<AtomicBool>,
+    hup: Arc<AtomicBool>,
+}
+
+impl Signals {
+    /// Registers SIGINT, SIGTERM and SIGHUP.
+    pub fn register() -> std::io::Result<Self> {
+        let term = Arc::new(AtomicBool::new(false));
+        let hup = Arc::new(AtomicBool::new(false));
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, term.clone())?;
+        }
+        signal_hook::flag::register(signal_hook::consts::SIGHUP, hup.clone())?;
+        Ok(Self { term, hup })
+    }
+}
+
+/// Sends a notification to systemd if it is listening; failures are logged once.
+fn notify(states: &[NotifyState]) {
+    if std::env::var_os("NOTIFY_SOCKET").is_none() {
+        return;
+    }
+    if let Err(e) = sd_notify::notify(states) {
+        tracing::debug!("sd_notify: {e}");
+    }
+}
+
+/// Runs until a signal, the end of the input or a failure; then stops the pipeline.
+///
+/// `reload` is called on SIGHUP. `period` is the status period.
+pub fn supervise(
+    pipeline: &mut Pipeline,
+    status_sink: &mut dyn StatusSink,
+    signals: &Signals,
+    period: Duration,
+    mut reload: impl FnMut(&Pipeline),
+) -> Exit {
+    let mut builder = StatusBuilder::new(pipeline.shared.imu_queue.capacity());
+    notify(&[NotifyState::Ready, NotifyState::Status("running")]);
+    tracing::info!("navd running");
+    let watchdog = sd_notify::watchdog_enabled();
+    let wd_period = watchdog.map(|w| w / 2);
+    let mut last_wd = Instant::now();
+    let mut wd_epochs = pipeline.shared.mech.epochs.get();
+    let mut next_status = Instant::now() + period;
+    let exit = loop {
+        std::thread::sleep(Duration::from_millis(20));
+        if signals.term.load(Ordering::Relaxed) {
+            break Exit::Signal;
+        }
+        if signals.hup.swap(false, Ordering::Relaxed) {
+            notify(&[
+                NotifyState::Reloading,
+                NotifyState::monotonic_usec_now().unwrap_or(NotifyState::Status("reloading")),
+            ]);
+            reload(pipeline);
+            notify(&[NotifyState::Ready]);
+        }
+        if let Some((thread, message)) = pipeline.failure() {
+            break Exit::Failed(format!("{thread}: {message}"));
+        }
+        if pipeline.finished() {
+            break Exit::InputEnded;
+        }
+        if let Some(p) = wd_period
+            && last_wd.elapsed() >= p
+        {
+            let epochs = pipeline.shared.mech.epochs.get();
+            let lost = pipeline.shared.imu_lost.load(Ordering::Relaxed);
+            if epochs > wd_epochs && !lost {
+                notify(&[NotifyState::Watchdog]);
+            } else {
+                tracing::warn!(
+                    lost,
+                    "no progress in the mechanization thread: watchdog not fed"
+                );
+            }
+            wd_epochs = epochs;
+            last_wd = Instant::now();
+        }
+        if Instant::now() >= next_status {
+            next_status += period;
+            let s = builder.build(pipeline);
+            if !status_sink.publish(&s) {
+                tracing::debug!("status not published");
+            }
+            let line = status_line(&s);
+            notify(&[NotifyState::Status(&line)]);
+            tracing::debug!("{line}");
+        }
+    };
+    notify(&[NotifyState::Stopping]);
+    tracing::info!(?exit, "stopping");
+    let t = Instant::now();
+    pipeline.stop();
+    // The last status, with the final counters.
+    let s = builder.build(pipeline);
+    status_sink.publish(&s);
+    tracing::info!(
+        stop_ms = t.elapsed().as_secs_f64() * 1e3,
+        "stopped: {}",
+        status_line(&s)
+    );
+    exit
+}
