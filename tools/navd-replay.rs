@@ -35,12 +35,15 @@ enum ImuFormatArg {
 }
 
 /// Output format.
-#[derive(Debug, Clone, Copy, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum OutFormatArg {
     /// Nav CSV with the truth.csv columns.
     Csv,
     /// KF-GINS nav text: week sow lat lon h vn ve vd roll pitch yaw.
     Kfgins,
+    /// Aided replay only: the real-time solution of every epoch as the daemon publishes it
+    /// (every NavSolution field, exact decimals; compare with `navd-echo --csv`).
+    Solution,
 }
 
 /// Replays an IMU file through the strapdown navigation and writes the solution at every epoch.
@@ -156,6 +159,9 @@ fn run(args: &Args) -> Result<()> {
     let out_format = match args.out_format {
         OutFormatArg::Csv => NavFormat::Csv,
         OutFormatArg::Kfgins => NavFormat::KfGins,
+        OutFormatArg::Solution => {
+            anyhow::bail!("--out-format solution needs the aided replay ([filter] and --gnss)")
+        }
     };
     let writer = NavWriter::create(&args.out, out_format)?;
     info!(
@@ -301,9 +307,24 @@ fn run_aided_replay(
             OutFormatArg::Kfgins => {
                 Box::new(StateOnly(NavWriter::create(&args.out, NavFormat::KfGins)?))
             }
+            OutFormatArg::Solution => unreachable!("handled before"),
         })
     };
-    let summary = if args.smooth {
+    let summary = if args.out_format == OutFormatArg::Solution {
+        if args.smooth {
+            anyhow::bail!("--smooth does not apply to the real-time solution output");
+        }
+        let mut out = navd::formats::solution::SolutionWriter::create(&args.out)?;
+        navd::replay::aided::run_aided_solutions(
+            &mut nav,
+            records,
+            &aids,
+            built.limits,
+            &imu_name,
+            20,
+            &mut out,
+        )?
+    } else if args.smooth {
         // Forward pass into memory, backward pass, then write.
         let mut collect = Collect::default();
         let summary = run_aided(

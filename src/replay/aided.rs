@@ -13,6 +13,7 @@ use super::sink::Sink;
 use crate::filter::aiding::{AidingStats, FilteredEpoch, PhaseKind};
 use crate::filter::navigator::AidedNavigator;
 use crate::filter::nominal::NominalStats;
+use crate::filter::records::EpochRecord;
 use crate::formats::{ImuRecord, ReadError};
 use crate::imu::sample::RejectCounts;
 use crate::imu::{ImuLimits, IncrementBuilder};
@@ -48,11 +49,124 @@ pub fn run_aided<S: Sink<FilteredEpoch>>(
     logged_rejects: u64,
     sink: &mut S,
 ) -> Result<AidedSummary, ReplayError> {
+    struct Drainer<'a, S> {
+        sink: &'a mut S,
+        buf: Vec<FilteredEpoch>,
+        written: u64,
+    }
+    impl<S: Sink<FilteredEpoch>> Drainer<'_, S> {
+        fn drain(&mut self, nav: &mut AidedNavigator) -> Result<(), ReplayError> {
+            nav.drain_epochs_into(&mut self.buf);
+            // By reference: a filtered epoch is about 1 KB, a move out of the vector is a copy.
+            for e in &self.buf {
+                self.sink.write(e)?;
+                self.written += 1;
+            }
+            self.buf.clear();
+            Ok(())
+        }
+    }
+    let mut d = Drainer {
+        sink,
+        buf: Vec::with_capacity(1024),
+        written: 0,
+    };
+    let (epochs, rejects) = drive(
+        nav,
+        imu,
+        aids,
+        limits,
+        source_name,
+        logged_rejects,
+        &mut d,
+        |nav, _, d| d.drain(nav),
+        |nav, d| d.drain(nav),
+    )?;
+    d.sink.finish()?;
+    let written = d.written;
+    Ok(summary(nav, epochs, written, rejects))
+}
+
+/// Runs the aided replay and writes the **real-time** solution of every IMU epoch, as the
+/// daemon publishes it: the nominal navigator's state right after the epoch (with every
+/// correction applied so far), not the filter's delayed estimate. The state, rates and sensor
+/// estimates are the daemon's numbers for the same input (see
+/// [`crate::daemon::solution::solution`]); the sigmas and flags come from the latest filter
+/// epoch at that point of the replay.
+pub fn run_aided_solutions<W: std::io::Write>(
+    nav: &mut AidedNavigator,
+    imu: impl Iterator<Item = Result<ImuRecord, ReadError>>,
+    aids: &[Aid],
+    limits: ImuLimits,
+    source_name: &str,
+    logged_rejects: u64,
+    out: &mut crate::formats::solution::SolutionWriter<W>,
+) -> Result<AidedSummary, ReplayError> {
+    use crate::daemon::solution::{FilterView, SampleMeta, solution};
+    let mut epochs_buf = Vec::with_capacity(64);
+    let mut view = FilterView::NONE;
+    let mut seq = 0u64;
+    let meta = SampleMeta {
+        t_arrival_ns: 0,
+        t_send_ns: 0,
+        gps: crate::daemon::source::GpsTime::UNKNOWN,
+    };
+    let (epochs, rejects) = drive(
+        nav,
+        imu,
+        aids,
+        limits,
+        source_name,
+        logged_rejects,
+        out,
+        |nav, rec, out| {
+            nav.drain_epochs_into(&mut epochs_buf);
+            if let Some(e) = epochs_buf.last() {
+                view = FilterView::of(e);
+            }
+            epochs_buf.clear();
+            let mut s = solution(rec, &view, &meta, 0, 0);
+            s.seq = seq;
+            seq += 1;
+            out.write(&s)?;
+            Ok(())
+        },
+        |_, _| Ok(()),
+    )?;
+    out.flush()?;
+    Ok(summary(nav, epochs, seq, rejects))
+}
+
+fn summary(nav: &AidedNavigator, epochs: u64, written: u64, rejects: RejectCounts) -> AidedSummary {
+    AidedSummary {
+        epochs,
+        written,
+        rejects,
+        filter: nav.stats(),
+        nominal: nav.nominal_stats(),
+        phase: nav.phase(),
+        rejected_steps: nav.nominal().rejected_steps(),
+    }
+}
+
+/// The replay loop: validation into increments, measurements handed over in arrival order
+/// before the first epoch at or after their arrival, one step per increment, `per_epoch`
+/// after each step and `at_end` after the final `finish`.
+#[allow(clippy::too_many_arguments)]
+fn drive<O: ?Sized>(
+    nav: &mut AidedNavigator,
+    imu: impl Iterator<Item = Result<ImuRecord, ReadError>>,
+    aids: &[Aid],
+    limits: ImuLimits,
+    source_name: &str,
+    logged_rejects: u64,
+    out: &mut O,
+    mut per_epoch: impl FnMut(&mut AidedNavigator, &EpochRecord, &mut O) -> Result<(), ReplayError>,
+    at_end: impl FnOnce(&mut AidedNavigator, &mut O) -> Result<(), ReplayError>,
+) -> Result<(u64, RejectCounts), ReplayError> {
     let mut builder = IncrementBuilder::new(limits);
     let mut next_aid = 0;
     let mut epochs = 0u64;
-    let mut written = 0u64;
-    let mut out = Vec::with_capacity(1024);
     for rec in imu {
         let rec = rec?;
         let inc = match builder.push(&rec.sample) {
@@ -71,32 +185,13 @@ pub fn run_aided<S: Sink<FilteredEpoch>>(
             nav.push_aid(aids[next_aid]);
             next_aid += 1;
         }
-        nav.step(&inc);
+        let r = nav.step(&inc);
         epochs += 1;
-        nav.drain_epochs_into(&mut out);
-        // By reference: a filtered epoch is about 1 KB, a move out of the vector is a copy.
-        for e in &out {
-            sink.write(e)?;
-            written += 1;
-        }
-        out.clear();
+        per_epoch(nav, &r, out)?;
     }
     nav.finish();
-    nav.drain_epochs_into(&mut out);
-    for e in &out {
-        sink.write(e)?;
-        written += 1;
-    }
-    sink.finish()?;
-    Ok(AidedSummary {
-        epochs,
-        written,
-        rejects: builder.rejects(),
-        filter: nav.stats(),
-        nominal: nav.nominal_stats(),
-        phase: nav.phase(),
-        rejected_steps: nav.nominal().rejected_steps(),
-    })
+    at_end(nav, out)?;
+    Ok((epochs, builder.rejects()))
 }
 
 /// Sorts measurements by arrival time (stable: equal arrivals keep their file order).
