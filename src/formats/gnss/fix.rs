@@ -17,6 +17,9 @@ pub enum RawTime {
     Clock(f64),
     /// A GPS time (RTKLIB, NMEA), put on the reader's week base.
     Gps(GpsTime),
+    /// No date known yet: a live NMEA epoch before the first RMC (never produced by the file
+    /// readers); completes to a `NaN` time.
+    Undated,
 }
 
 /// One fix as parsed from a line (or an NMEA epoch), before the time conventions are applied.
@@ -51,6 +54,7 @@ impl TimeRules {
         let t_file = match raw.time {
             RawTime::Clock(t) => t,
             RawTime::Gps(g) => self.weeks.seconds(g),
+            RawTime::Undated => f64::NAN,
         };
         let t = t_file + self.offset_s;
         let t_arrival = match raw.t_arrival {

@@ -270,7 +270,10 @@ impl<R: BufRead> GnssReader<R> {
                 .map(|()| None),
         };
         match r {
-            Ok(Some(fix)) => self.queue.push_back(Item::Fix(line_no, fix)),
+            Ok(Some(fix)) => {
+                let receipt = nmea::Receipt::UNKNOWN;
+                self.queue.push_back(Item::Fix(line_no, fix, receipt));
+            }
             Ok(None) => {}
             Err(e) => self.queue.push_back(Item::Bad(line_no, e)),
         }
@@ -279,7 +282,7 @@ impl<R: BufRead> GnssReader<R> {
     /// The outcome of one queued item: a record, nothing (skipped), or an error.
     fn resolve(&mut self, item: Item) -> Result<Option<GnssRecord>, ReadError> {
         let (line, raw): (u64, RawFix) = match item {
-            Item::Fix(line, raw) => (line, raw),
+            Item::Fix(line, raw, _) => (line, raw),
             Item::Bad(line, reason) => return Err(self.line_error(line, reason)),
             Item::NoDate { line, epochs } => {
                 return Err(ReadError::NoDate {

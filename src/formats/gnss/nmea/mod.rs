@@ -48,6 +48,7 @@ use nmea::sentences::FixType;
 use nmea::sentences::rmc::{RmcNavigationStatus, RmcStatusOfFix};
 
 mod frame;
+pub mod stream;
 
 use self::frame::{Sentence, decimal, frame, nmea_err};
 use super::GnssStats;
@@ -90,11 +91,29 @@ impl Default for NmeaOptions {
     }
 }
 
+/// When the sentences of an epoch were received (s, the caller's clock), for live streams;
+/// `NaN` when unknown (files).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Receipt {
+    /// Receipt time of the epoch's first sentence.
+    pub first_s: f64,
+    /// Receipt time of the epoch's last sentence.
+    pub last_s: f64,
+}
+
+impl Receipt {
+    /// No receipt times (file input).
+    pub const UNKNOWN: Receipt = Receipt {
+        first_s: f64::NAN,
+        last_s: f64::NAN,
+    };
+}
+
 /// What the epoch assembler hands to the reader.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Item {
-    /// A fix and the line of its GGA.
-    Fix(u64, RawFix),
+    /// A fix, the line of its GGA and the receipt times of its epoch.
+    Fix(u64, RawFix, Receipt),
     /// A malformed line (or an epoch that makes no valid fix, at its GGA line).
     Bad(u64, LineError),
     /// No date for the epochs from this line on.
@@ -150,6 +169,7 @@ impl Speed {
 struct Epoch {
     tod: NaiveTime,
     line: u64,
+    receipt: Receipt,
     gga: Option<Gga>,
     gst: [Option<f64>; 3],
     rmc_speed: Option<Speed>,
@@ -159,10 +179,14 @@ struct Epoch {
 }
 
 impl Epoch {
-    fn new(tod: NaiveTime, line: u64) -> Self {
+    fn new(tod: NaiveTime, line: u64, rx_s: f64) -> Self {
         Self {
             tod,
             line,
+            receipt: Receipt {
+                first_s: rx_s,
+                last_s: rx_s,
+            },
             gga: None,
             gst: [None; 3],
             rmc_speed: None,
@@ -178,6 +202,12 @@ fn seconds_of_day(t: NaiveTime) -> f64 {
 }
 
 /// Groups sentences into epochs and epochs into fixes.
+///
+/// Two modes: for files ([`Assembler::new`]) epochs before the first date wait for it (up to
+/// [`MAX_UNDATED_EPOCHS`]); for live streams ([`Assembler::live`]) nothing waits: an epoch
+/// without a date is handed out at once with [`RawTime::Undated`], and an epoch may also be
+/// closed early ([`Assembler::close_epoch`], the stream fell quiet), after which late
+/// sentences of the same time of day are ignored.
 #[derive(Debug, Clone)]
 pub struct Assembler {
     rules: Rules,
@@ -185,24 +215,57 @@ pub struct Assembler {
     /// Date and time of day (s) of the last dated epoch.
     last: Option<(NaiveDate, f64)>,
     undated: VecDeque<Epoch>,
+    /// Live mode: never hold undated epochs.
+    live: bool,
+    /// Time of day of the epoch last closed by [`Assembler::close_epoch`].
+    closed: Option<NaiveTime>,
 }
 
 impl Assembler {
-    /// An assembler with no epoch yet.
+    /// An assembler for a file, with no epoch yet.
     pub fn new(rules: Rules) -> Self {
         Self {
             rules,
             cur: None,
             last: None,
             undated: VecDeque::new(),
+            live: false,
+            closed: None,
         }
     }
 
-    /// Reads one line. Errors about this line are returned; finished epochs go to `out`.
+    /// An assembler for a live stream (see the type's documentation).
+    pub fn live(rules: Rules) -> Self {
+        Self {
+            live: true,
+            ..Self::new(rules)
+        }
+    }
+
+    /// True while an epoch is open (sentences received, not yet handed out).
+    pub fn has_open_epoch(&self) -> bool {
+        self.cur.is_some()
+    }
+
+    /// Reads one line (of a file: no receipt time). Errors about this line are returned;
+    /// finished epochs go to `out`.
     pub fn line(
         &mut self,
         line_no: u64,
         line: &[u8],
+        stats: &mut GnssStats,
+        out: &mut VecDeque<Item>,
+    ) -> Result<(), LineError> {
+        self.line_at(line_no, line, f64::NAN, stats, out)
+    }
+
+    /// Reads one line received at `rx_s` (s, the caller's clock; it becomes the epoch's
+    /// [`Receipt`]). Errors about this line are returned; finished epochs go to `out`.
+    pub fn line_at(
+        &mut self,
+        line_no: u64,
+        line: &[u8],
+        rx_s: f64,
         stats: &mut GnssStats,
         out: &mut VecDeque<Item>,
     ) -> Result<(), LineError> {
@@ -234,7 +297,11 @@ impl Assembler {
                     return Ok(());
                 };
                 if !valid {
-                    self.epoch(tod, line_no, stats, out).invalid = true;
+                    if let Some(e) = self.epoch(tod, line_no, rx_s, stats, out) {
+                        e.invalid = true;
+                    } else {
+                        stats.ignored_sentences += 1;
+                    }
                     return Ok(());
                 }
                 let (Some(lat), Some(lon)) = (g.latitude, g.longitude) else {
@@ -254,7 +321,10 @@ impl Assembler {
                     h_m: decimal(alt) + decimal(sep),
                     hdop: g.hdop.map(decimal),
                 };
-                let e = self.epoch(tod, line_no, stats, out);
+                let Some(e) = self.epoch(tod, line_no, rx_s, stats, out) else {
+                    stats.ignored_sentences += 1;
+                    return Ok(());
+                };
                 if e.gga.is_some() {
                     stats.ignored_sentences += 1;
                 } else {
@@ -289,7 +359,10 @@ impl Assembler {
                     stats.no_solution += 1;
                     return Ok(());
                 };
-                let e = self.epoch(tod, line_no, stats, out);
+                let Some(e) = self.epoch(tod, line_no, rx_s, stats, out) else {
+                    stats.ignored_sentences += 1;
+                    return Ok(());
+                };
                 if r.fix_date.is_some() {
                     e.date = r.fix_date;
                 }
@@ -303,14 +376,15 @@ impl Assembler {
                 }
             }
             ParseResult::GST(g) => match g.time {
-                Some(tod) => {
-                    self.epoch(tod, line_no, stats, out).gst =
-                        [g.lat_sd, g.long_sd, g.alt_sd].map(|x| x.map(decimal));
-                }
+                Some(tod) => match self.epoch(tod, line_no, rx_s, stats, out) {
+                    Some(e) => e.gst = [g.lat_sd, g.long_sd, g.alt_sd].map(|x| x.map(decimal)),
+                    None => stats.ignored_sentences += 1,
+                },
                 None => stats.ignored_sentences += 1,
             },
             ParseResult::VTG(v) => match (self.cur.as_mut(), v.speed_over_ground) {
                 (Some(e), Some(s)) => {
+                    e.receipt.last_s = rx_s;
                     e.vtg_speed = Some(Speed {
                         mps: knots_to_m_per_s(decimal(s)),
                         course_deg: v.true_course.map(decimal),
@@ -321,6 +395,15 @@ impl Assembler {
             _ => stats.ignored_sentences += 1,
         }
         Ok(())
+    }
+
+    /// Hands out the open epoch now (a live stream fell quiet after it); later sentences of
+    /// the same time of day are ignored (counted in [`GnssStats::ignored_sentences`]).
+    pub fn close_epoch(&mut self, stats: &mut GnssStats, out: &mut VecDeque<Item>) {
+        if let Some(e) = self.cur.take() {
+            self.closed = Some(e.tod);
+            self.finish_epoch(e, stats, out);
+        }
     }
 
     /// Finishes the last epoch at the end of the file.
@@ -337,20 +420,29 @@ impl Assembler {
         }
     }
 
-    /// The epoch at time of day `tod`: the current one, or a new one (finishing the current).
+    /// The epoch at time of day `tod`, received at `rx_s`: the current one, or a new one
+    /// (finishing the current); `None` for a late sentence of an epoch already closed by
+    /// [`Assembler::close_epoch`].
     fn epoch(
         &mut self,
         tod: NaiveTime,
         line_no: u64,
+        rx_s: f64,
         stats: &mut GnssStats,
         out: &mut VecDeque<Item>,
-    ) -> &mut Epoch {
+    ) -> Option<&mut Epoch> {
         if self.cur.as_ref().is_none_or(|e| e.tod != tod) {
-            if let Some(old) = self.cur.replace(Epoch::new(tod, line_no)) {
+            if self.closed == Some(tod) {
+                return None;
+            }
+            self.closed = None;
+            if let Some(old) = self.cur.replace(Epoch::new(tod, line_no, rx_s)) {
                 self.finish_epoch(old, stats, out);
             }
         }
-        self.cur.as_mut().expect("an epoch was just set")
+        let e = self.cur.as_mut().expect("an epoch was just set");
+        e.receipt.last_s = rx_s;
+        Some(e)
     }
 
     fn date_of(&self, e: &Epoch) -> Option<NaiveDate> {
@@ -382,7 +474,8 @@ impl Assembler {
             return;
         };
         match date {
-            Some(d) => out.push_back(self.fix(&e, &gga, d)),
+            Some(d) => out.push_back(self.fix(&e, &gga, Some(d))),
+            None if self.live => out.push_back(self.fix(&e, &gga, None)),
             None => {
                 self.undated.push_back(e);
                 if self.undated.len() > MAX_UNDATED_EPOCHS {
@@ -413,20 +506,27 @@ impl Assembler {
         }
         for e in &waiting {
             if let (Some(g), Some(d)) = (&e.gga, e.date) {
-                out.push_back(self.fix(e, g, d));
+                out.push_back(self.fix(e, g, Some(d)));
             }
         }
     }
 
-    fn fix(&self, e: &Epoch, g: &Gga, date: NaiveDate) -> Item {
+    /// The fix of epoch `e` with its GGA `g`, dated `date` (`None`: live and undated).
+    fn fix(&self, e: &Epoch, g: &Gga, date: Option<NaiveDate>) -> Item {
         let r = &self.rules;
         let whole = i64::from(e.tod.num_seconds_from_midnight());
         let frac = f64::from(e.tod.nanosecond()) * 1e-9;
-        let Some(t) = GpsTime::from_calendar(date, whole, frac, r.leap_seconds) else {
-            return Item::Bad(
-                e.line,
-                LineError::InvalidFix(format!("date {date} is before the GPS epoch")),
-            );
+        let time = match date {
+            Some(date) => match GpsTime::from_calendar(date, whole, frac, r.leap_seconds) {
+                Some(t) => RawTime::Gps(t),
+                None => {
+                    return Item::Bad(
+                        e.line,
+                        LineError::InvalidFix(format!("date {date} is before the GPS epoch")),
+                    );
+                }
+            },
+            None => RawTime::Undated,
         };
         let dop = g.hdop.filter(|h| h.is_finite() && *h > 0.0).map(|h| {
             let s = h * r.nmea.uere_m;
@@ -453,12 +553,13 @@ impl Assembler {
         Item::Fix(
             e.line,
             RawFix {
-                time: RawTime::Gps(t),
+                time,
                 t_arrival: None,
                 pos: Geodetic::from_degrees(g.lat_deg, g.lon_deg, g.h_m),
                 sigma_pos_n,
                 vel,
             },
+            e.receipt,
         )
     }
 }
