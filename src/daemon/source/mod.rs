@@ -13,6 +13,9 @@
 //! the traits do not require `Send`; what crosses threads is a [`SourceSpec`]-like
 //! configuration, not the source.
 
+pub mod pace;
+pub mod sim;
+
 use std::time::Duration;
 
 use crate::imu::ImuSample;
