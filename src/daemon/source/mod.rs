@@ -13,7 +13,9 @@
 //! the traits do not require `Send`; what crosses threads is a [`SourceSpec`]-like
 //! configuration, not the source.
 
+pub mod nmea;
 pub mod pace;
+pub mod replay;
 pub mod sim;
 
 use std::time::Duration;
