@@ -1,0 +1,156 @@
+//! Typed publishers: loan a sample, write the payload, send it, notify the event service.
+//!
+//! The publish path adds no allocation and no lock of its own (`ipc::Service` ports are
+//! single-threaded). iceoryx2 0.10 itself allocates one small block per loaned sample (the
+//! sample's shared state is an `Rc`: `SampleMutUninit::new` -> `ChunkMutSharedState::new`),
+//! freed when the sample is sent; no public API avoids it (`tests/ipc_no_alloc.rs` pins that
+//! this is the only allocation). Its system calls are iceoryx2's: none for the sample itself
+//! (shared memory), and for the notification a datagram to each listener that is waiting (a
+//! listener that has not consumed the previous notification gets none). When a subscriber joins or
+//! leaves, the next send maps or unmaps its connection (that send allocates); it also delivers
+//! the history to a new subscriber then, so a publisher that sends rarely can call
+//! [`TopicPublisher::update_connections`] to serve late subscribers sooner.
+//!
+//! A full subscriber never blocks the publisher ([`super::settings::Overflow`]); the publisher
+//! is created with `BackpressureStrategy::DiscardData` so that iceoryx2's own default
+//! (`RetryUntilDelivered`) can never apply.
+
+use std::cell::Cell;
+use std::sync::Arc;
+
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::{BackpressureStrategy, PortFactory, ipc};
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+use super::abi::{GnssFixMsg, ImuSampleMsg, NavSolution, NavStatus};
+use super::error::IpcError;
+use super::message::Message;
+use super::node::NavdNode;
+use super::service::{PUBLISHER_MAX_LOANED, open_event, open_pubsub};
+use crate::daemon::clock::monotonic_ns;
+
+/// Publisher of the navigation solution (`<prefix>/solution`), for navd.
+pub type SolutionPublisher = TopicPublisher<NavSolution>;
+/// Publisher of the status (`<prefix>/status`), for navd.
+pub type StatusPublisher = TopicPublisher<NavStatus>;
+/// Publisher of IMU samples (`<prefix>/imu`), for IMU drivers.
+pub type ImuPublisher = TopicPublisher<ImuSampleMsg>;
+/// Publisher of GNSS fixes (`<prefix>/gnss`), for GNSS drivers.
+pub type GnssPublisher = TopicPublisher<GnssFixMsg>;
+
+/// A publisher of `T` on its topic's service, with the notifier of the event service of the
+/// same name. Not `Send`: create it in the thread that publishes.
+#[derive(Debug)]
+pub struct TopicPublisher<T: Message> {
+    // Ports before their factories (fields drop in order).
+    publisher: Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+    pubsub: publish_subscribe::PortFactory<ipc::Service, T, ()>,
+    _event: event::PortFactory<ipc::Service>,
+    service: Arc<str>,
+    notify_errors: Cell<u64>,
+}
+
+impl<T: Message> TopicPublisher<T> {
+    /// Opens (or creates) the service and its event service and creates the two ports.
+    pub fn new(node: &NavdNode) -> Result<Self, IpcError> {
+        let (name, pubsub) = open_pubsub::<T>(node)?;
+        let event = open_event::<T>(node)?;
+        let port_err = |port: &'static str, reason: String| IpcError::Port {
+            service: name.clone(),
+            port,
+            reason,
+        };
+        let publisher = pubsub
+            .publisher_builder()
+            .max_loaned_samples(PUBLISHER_MAX_LOANED)
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()
+            .map_err(|e| port_err("publisher", format!("{e}")))?;
+        let notifier = event
+            .notifier_builder()
+            .create()
+            .map_err(|e| port_err("notifier", format!("{e}")))?;
+        Ok(Self {
+            publisher,
+            notifier,
+            pubsub,
+            _event: event,
+            service: name.into(),
+            notify_errors: Cell::new(0),
+        })
+    }
+
+    /// The service name (`<prefix>/<topic>`).
+    pub fn service(&self) -> &str {
+        &self.service
+    }
+
+    /// Sends a copy of `msg` (loan, write, send) and notifies the listeners. Returns the
+    /// number of subscribers that received it.
+    #[inline]
+    pub fn publish(&self, msg: &T) -> Result<usize, IpcError> {
+        self.send(msg, false)
+    }
+
+    /// As [`TopicPublisher::publish`], and writes `CLOCK_MONOTONIC` into the message's send
+    /// time ([`Message::stamp_send`]: `t_publish_ns`, `t_send_ns`) in the loaned sample, just
+    /// before it is sent.
+    #[inline]
+    pub fn publish_stamped(&self, msg: &T) -> Result<usize, IpcError> {
+        self.send(msg, true)
+    }
+
+    #[inline]
+    fn send(&self, msg: &T, stamp: bool) -> Result<usize, IpcError> {
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|source| IpcError::Loan {
+                service: Arc::clone(&self.service),
+                source,
+            })?;
+        let mut sample = sample.write_payload(*msg);
+        if stamp {
+            sample.payload_mut().stamp_send(monotonic_ns());
+        }
+        let delivered = sample.send().map_err(|source| IpcError::Send {
+            service: Arc::clone(&self.service),
+            source,
+        })?;
+        if self.notifier.notify().is_err() {
+            // The sample is delivered; a missing wake-up only delays a blocked listener until
+            // its timeout. Counted, not logged (this runs once per sample).
+            self.notify_errors.set(self.notify_errors.get() + 1);
+        }
+        Ok(delivered)
+    }
+
+    /// Notifications that failed so far (the samples were sent).
+    pub fn notify_errors(&self) -> u64 {
+        self.notify_errors.get()
+    }
+
+    /// Connects new subscribers now and delivers the history to them (otherwise done by the
+    /// next publish).
+    pub fn update_connections(&self) -> Result<(), IpcError> {
+        self.publisher
+            .update_connections()
+            .map_err(|source| IpcError::Connections {
+                service: Arc::clone(&self.service),
+                source,
+            })
+    }
+
+    /// Subscribers currently connected to the service (from any process).
+    pub fn subscriber_count(&self) -> usize {
+        self.pubsub.dynamic_config().number_of_subscribers()
+    }
+
+    /// The iceoryx2 publisher.
+    pub fn publisher(&self) -> &Publisher<ipc::Service, T, ()> {
+        &self.publisher
+    }
+}
