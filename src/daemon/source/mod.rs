@@ -13,6 +13,9 @@
 //! the traits do not require `Send`; what crosses threads is a [`SourceSpec`]-like
 //! configuration, not the source.
 
+pub mod ipc_gnss;
+pub mod ipc_imu;
+
 use std::time::Duration;
 
 use crate::imu::ImuSample;
