@@ -13,8 +13,7 @@ use navd::daemon::source::replay::{
 use navd::daemon::source::{AidSource, ImuPoll, ImuSource, SourceError};
 use navd::formats::aiding::read_aids;
 use navd::formats::{
-    GnssReadOptions, GnssReader, ImuFormatChoice, ImuReader, LineError, NonFinitePolicy,
-    ReadError,
+    GnssReadOptions, GnssReader, ImuFormatChoice, ImuReader, LineError, NonFinitePolicy, ReadError,
 };
 use navd::imu::{ImuSample, SampleKind};
 use navd::measurements::Aid;
@@ -87,7 +86,11 @@ fn the_imu_source_yields_exactly_the_files_samples() {
         assert_eq!(src.kind(), kind);
         assert!(src.can_wait());
         // 50 Hz, estimated from the file.
-        assert!((src.file_rate_hz() - 50.0).abs() < 1e-6, "{}", src.file_rate_hz());
+        assert!(
+            (src.file_rate_hz() - 50.0).abs() < 1e-6,
+            "{}",
+            src.file_rate_hz()
+        );
         let got = drain(&mut src).unwrap();
         let want = file_samples(&path);
         assert!(want.len() >= 1000);
@@ -127,7 +130,10 @@ fn latency_is_subtracted_and_pacing_follows_the_file_clock() {
         ..ReplayImuConfig::new(&path)
     };
     let mut src = ReplayImuSource::new(&cfg).unwrap();
-    assert!(matches!(src.next(Duration::ZERO).unwrap(), ImuPoll::Sample(_)));
+    assert!(matches!(
+        src.next(Duration::ZERO).unwrap(),
+        ImuPoll::Sample(_)
+    ));
     assert_eq!(src.next(Duration::ZERO).unwrap(), ImuPoll::Timeout);
     assert_eq!(src.samples(), 1);
 }
@@ -165,7 +171,10 @@ fn malformed_lines_stop_strictly_with_file_and_line_or_are_skipped_leniently() {
     };
     assert_eq!(*line, 30);
     assert!(file.ends_with("imu.txt"));
-    assert!(matches!(reason, LineError::BadNumber { column: 4, .. }), "{reason:?}");
+    assert!(
+        matches!(reason, LineError::BadNumber { column: 4, .. }),
+        "{reason:?}"
+    );
     assert!(err.to_string().contains("imu.txt:30:"), "{err}");
     assert_eq!(src.next(Duration::ZERO).unwrap(), ImuPoll::End);
 
@@ -313,7 +322,10 @@ fn configuration_keys_defaults_and_unknown_keys() {
     let c: ReplayImuConfig = toml::from_str("file = \"imu.txt\"").unwrap();
     assert_eq!(c, ReplayImuConfig::new("imu.txt"));
     assert!(toml::from_str::<ReplayImuConfig>("file = \"x\"\nspeeed = 1").is_err());
-    assert!(toml::from_str::<ReplayImuConfig>("speed = 1").is_err(), "file is required");
+    assert!(
+        toml::from_str::<ReplayImuConfig>("speed = 1").is_err(),
+        "file is required"
+    );
     let c: ReplayAidConfig = toml::from_str(
         "file = \"g.pos\"\naid_files = [\"a.csv\"]\n[nmea]\ndate = \"2024-03-01\"\n",
     )

@@ -13,6 +13,8 @@
 //! the traits do not require `Send`; what crosses threads is a [`SourceSpec`]-like
 //! configuration, not the source.
 
+pub mod ipc_gnss;
+pub mod ipc_imu;
 pub mod nmea;
 pub mod pace;
 pub mod replay;
