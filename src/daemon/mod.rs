@@ -2,6 +2,7 @@
 
 pub mod aiding;
 pub mod clock;
+pub mod config;
 pub mod ingest;
 pub mod latency;
 pub mod mech;

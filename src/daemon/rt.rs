@@ -7,18 +7,28 @@ use serde::Deserialize;
 use super::wait::{WaitKind, WaitMode};
 
 /// `[threads.<name>]`: scheduling and waiting of one daemon thread.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ThreadSettings {
     /// Pin the thread to this CPU (0-based); absent: any CPU.
     pub cpu: Option<usize>,
     /// `SCHED_FIFO` priority 1..=99; absent: the normal time-sharing scheduler.
     pub rt_priority: Option<i32>,
     /// How the thread waits for its input: "block" (default), "spin" or "hybrid".
-    #[serde(default)]
     pub wait: WaitKind,
     /// How long "hybrid" spins before it blocks (us); default 50.
-    pub spin_us: Option<u64>,
+    pub spin_us: u64,
+}
+
+impl Default for ThreadSettings {
+    fn default() -> Self {
+        Self {
+            cpu: None,
+            rt_priority: None,
+            wait: WaitKind::Block,
+            spin_us: 50,
+        }
+    }
 }
 
 impl ThreadSettings {
@@ -26,7 +36,7 @@ impl ThreadSettings {
     pub fn wait_mode(&self) -> WaitMode {
         WaitMode {
             kind: self.wait,
-            spin: std::time::Duration::from_micros(self.spin_us.unwrap_or(50)),
+            spin: std::time::Duration::from_micros(self.spin_us),
         }
     }
 
