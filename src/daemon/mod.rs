@@ -5,6 +5,7 @@ pub mod clock;
 pub mod config;
 pub mod ingest;
 pub mod latency;
+pub mod launch;
 pub mod mech;
 pub mod pipeline;
 pub mod ratelog;

@@ -1,0 +1,204 @@
+//! The real `navd` binary against a subscriber in another process (this test): a replayed
+//! drive gives a solution per IMU sample with contiguous sequence numbers and nothing
+//! dropped, and the states are those `navd-replay` computes from the same files, number for
+//! number; SIGTERM stops the daemon within a second, cleanly.
+
+mod daemon_common;
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use daemon_common::{DRIVE_IMU_KEYS, Navd, settings, simulate_short_drive, unique_prefix};
+use navd::formats::solution::read_solutions;
+use navd::ipc::abi::{NavSolution, NavStatus, solution_flags};
+use navd::ipc::{SolutionClient, StatusClient};
+
+/// The filter sections both programs read (navd-replay's keys), with GNSS and IMU tables
+/// completed by `gnss_extra` and `imu_extra` (the daemon's source keys).
+fn filter_sections(gnss_extra: &str, imu_extra: &str) -> String {
+    // A correction is issued 0.1 s of IMU time before it is due, so that the aiding thread is
+    // never late with it at four times real time (late corrections are counted and asserted
+    // zero below: a late correction is the one way the daemon may differ from the replay).
+    format!(
+        "[filter]\napply_delay_s = 0.1\n\n[nhc]\nenabled = true\n\n\
+         [gnss]\nlever_arm_m = [0.5, 0.0, -1.2]\n{gnss_extra}\n\
+         [imu]\n{imu_extra}{DRIVE_IMU_KEYS}"
+    )
+}
+
+/// The daemon's configuration replaying `dir`'s files at `speed`.
+fn daemon_config(dir: &Path, prefix: &str, speed: f64) -> String {
+    let sections = filter_sections(
+        &format!(
+            "source = \"replay\"\n[gnss.replay]\nfile = \"{}\"\n",
+            dir.join("gnss.csv").display()
+        ),
+        "source = \"replay\"\n",
+    );
+    format!(
+        "[ipc]\nprefix = \"{prefix}\"\n\n{sections}\
+         [imu.replay]\nfile = \"{}\"\nspeed = {speed}\n",
+        dir.join("imu_increments.txt").display()
+    )
+}
+
+/// Receives solutions (and the status) until the daemon has exited and nothing more comes.
+fn collect(
+    navd: &mut Navd,
+    sol: &mut SolutionClient,
+    status: &mut StatusClient,
+    limit: Duration,
+) -> (Vec<NavSolution>, Vec<NavStatus>) {
+    let mut sols = Vec::new();
+    let mut stats = Vec::new();
+    let end = Instant::now() + limit;
+    let mut exited = false;
+    loop {
+        match sol.next(Duration::from_millis(100)).unwrap() {
+            Some(s) => sols.push(s),
+            None if exited => break,
+            None => {}
+        }
+        while let Some(s) = status.next(Duration::ZERO).unwrap() {
+            stats.push(s);
+        }
+        if !exited && navd.child.try_wait().unwrap().is_some() {
+            exited = true;
+        }
+        assert!(
+            Instant::now() < end,
+            "no end after {limit:?}:\n{}",
+            navd.log_text()
+        );
+    }
+    while let Some(s) = status.next(Duration::from_millis(50)).unwrap() {
+        stats.push(s);
+    }
+    (sols, stats)
+}
+
+#[test]
+fn a_replayed_drive_gives_navd_replays_solutions_with_contiguous_sequences() {
+    let dir = tempfile::tempdir().unwrap();
+    simulate_short_drive(dir.path());
+    let prefix = unique_prefix("replay");
+
+    // Offline: navd-replay's solution stream.
+    let replay_cfg = dir.path().join("replay.toml");
+    std::fs::write(&replay_cfg, filter_sections("", "")).unwrap();
+    let offline = dir.path().join("offline.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_navd-replay"))
+        .arg("--config")
+        .arg(&replay_cfg)
+        .arg("--imu")
+        .arg(dir.path().join("imu_increments.txt"))
+        .arg("--gnss")
+        .arg(dir.path().join("gnss.csv"))
+        .arg("--out")
+        .arg(&offline)
+        .args(["--out-format", "solution", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let want = read_solutions(&offline).unwrap();
+    assert!(want.len() > 7000, "{} solutions offline", want.len());
+
+    // Live: the clients subscribe first, so that they see the first solution.
+    let ipc = settings(&prefix);
+    let mut sol = SolutionClient::new(&ipc).unwrap();
+    let mut status = StatusClient::new(&ipc).unwrap();
+    let mut navd = Navd::start(dir.path(), &daemon_config(dir.path(), &prefix, 4.0), &[]);
+    let (got, stats) = collect(&mut navd, &mut sol, &mut status, Duration::from_secs(60));
+    let exit = navd.wait(Duration::from_secs(1)).unwrap();
+    assert!(exit.success(), "{exit:?}\n{}", navd.log_text());
+
+    // Every sample published, in order, nothing lost on the way.
+    assert_eq!(got.len(), want.len(), "{}", navd.log_text());
+    for (k, s) in got.iter().enumerate() {
+        assert_eq!(s.seq, k as u64, "sequence gap at {k}");
+    }
+    let last = stats.last().expect("a final status");
+    assert_eq!(last.imu_queue_full, 0);
+    assert_eq!(last.record_queue_full, 0);
+    assert_eq!(last.imu_rejected, [0; 4]);
+    assert_eq!(last.solutions_failed, 0);
+    assert_eq!(last.corrections_late, 0, "a late correction");
+    assert!(
+        last.corrections_applied > 30,
+        "{}",
+        last.corrections_applied
+    );
+    assert_eq!(last.solutions_published, want.len() as u64);
+
+    // The same numbers: the nominal state and what is derived from it, bit for bit.
+    for (k, (a, b)) in got.iter().zip(&want).enumerate() {
+        let state = |s: &NavSolution| {
+            let mut v = vec![s.t_imu_ns as f64, s.lat_rad, s.lon_rad, s.h_m];
+            v.extend(s.v_n_mps);
+            v.extend(s.q_b_n);
+            v.extend(s.euler_rad);
+            v.extend(s.w_ib_b_rps);
+            v.extend(s.f_b_mps2);
+            v.extend(s.bias_acc_mps2);
+            v.extend(s.bias_gyro_rps);
+            v.into_iter().map(f64::to_bits).collect::<Vec<_>>()
+        };
+        assert_eq!(state(a), state(b), "solution {k} differs");
+    }
+    // The daemon aligned and was aided by GNSS like the replay.
+    let end = got.last().unwrap();
+    assert!(end.flags & solution_flags::ALIGNED != 0, "{:#x}", end.flags);
+    assert!(
+        end.flags & solution_flags::GNSS_AIDED != 0,
+        "{:#x}",
+        end.flags
+    );
+}
+
+#[test]
+fn sigterm_stops_the_daemon_within_a_second_and_the_stream_ends_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = unique_prefix("term");
+    let ipc = settings(&prefix);
+    let mut sol = SolutionClient::new(&ipc).unwrap();
+    // The default source: the built-in simulator in real time.
+    let mut navd = Navd::start(dir.path(), &format!("[ipc]\nprefix = \"{prefix}\"\n"), &[]);
+    let mut got = Vec::new();
+    let start = Instant::now();
+    while got.len() < 400 {
+        if let Some(s) = sol.next(Duration::from_millis(100)).unwrap() {
+            got.push(s);
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "no solutions:\n{}",
+            navd.log_text()
+        );
+    }
+    navd.signal(libc::SIGTERM);
+    let t = Instant::now();
+    let exit = navd
+        .wait(Duration::from_secs(3))
+        .expect("still running 3 s after SIGTERM");
+    let stop = t.elapsed();
+    assert!(exit.success(), "{exit:?}");
+    assert!(stop < Duration::from_secs(1), "stopped after {stop:?}");
+    while let Some(s) = sol.next(Duration::from_millis(50)).unwrap() {
+        got.push(s);
+    }
+    for (k, s) in got.iter().enumerate() {
+        assert_eq!(s.seq, k as u64, "sequence gap at {k}");
+        assert!(s.lat_rad.is_finite() && s.h_m.is_finite());
+    }
+    // 200 Hz while it ran.
+    let span_s = (got.last().unwrap().t_imu_ns - got[0].t_imu_ns) as f64 * 1e-9;
+    let rate = (got.len() - 1) as f64 / span_s;
+    assert!((rate - 200.0).abs() < 1.0, "{rate} Hz");
+    let log = navd.log_text();
+    assert!(log.contains("stopping exit=Signal"), "{log}");
+}
