@@ -36,8 +36,10 @@ fn daemon_config(dir: &Path, prefix: &str, speed: f64) -> String {
         ),
         "source = \"replay\"\n",
     );
+    // The silence detector (tests/daemon_systemd.rs) would flag the hiccups of a shared test
+    // machine at four times 200 Hz (3 periods are 3.75 ms): allow 50 ms here.
     format!(
-        "[ipc]\nprefix = \"{prefix}\"\n\n{sections}\
+        "[ipc]\nprefix = \"{prefix}\"\n[daemon]\nimu_silence_periods = 40\n\n{sections}\
          [imu.replay]\nfile = \"{}\"\nspeed = {speed}\n",
         dir.join("imu_increments.txt").display()
     )

@@ -7,9 +7,10 @@
 //! full queue drops the sample and counts it (a sensor cannot wait), except for sources that
 //! can wait (a file read as fast as possible), which wait for room.
 //!
-//! Silence: when no sample has arrived for `silence_periods` nominal periods, the thread sets
-//! [`Shared::imu_lost`] (the mechanization thread marks the solution, the main thread stops
-//! the watchdog), and clears it at the next sample.
+//! Silence: the thread publishes the arrival time of each sample and the silence limit
+//! (`silence_periods` nominal periods of its source) in [`Shared`]; the mechanization thread
+//! sets [`Shared::imu_lost`] when the limit passes, and this thread clears it at the next
+//! sample.
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
@@ -43,32 +44,24 @@ pub fn run(
     let name = source.describe();
     let period_s = 1.0 / source.nominal_rate_hz().max(1e-3);
     let silence_ns = (params.silence_periods * period_s * 1e9) as i64;
-    // Wake at least once per period to notice silence promptly (and a stop request).
+    // Wake at least once per period, so that a stop request is seen.
     let timeout = Duration::from_secs_f64(period_s.clamp(1e-4, 0.1));
     let mut builder = IncrementBuilder::new(params.limits);
     let mut reject_log = LogLimiter::new(10, 1.0);
     let mut full_log = LogLimiter::new(3, 1.0);
     let mut last_seq: Option<u64> = None;
-    let mut last_arrival = monotonic_ns();
     let c = &shared.ingest;
+    c.last_arrival_ns.store(monotonic_ns(), Ordering::Relaxed);
+    shared
+        .silence_ns
+        .store(silence_ns.max(1), Ordering::Release);
     tracing::info!(source = %name, rate_hz = 1.0 / period_s, "IMU ingest running");
     while !shared.stopping() {
         let input = match source.next(timeout)? {
             ImuPoll::Sample(s) => s,
-            ImuPoll::Timeout => {
-                let now = monotonic_ns();
-                if now - last_arrival > silence_ns && !shared.imu_lost.load(Ordering::Relaxed) {
-                    shared.imu_lost.store(true, Ordering::Release);
-                    wake_mech.wake();
-                    tracing::warn!(
-                        source = %name,
-                        silent_s = (now - last_arrival) as f64 * 1e-9,
-                        "IMU lost: no sample for {} periods",
-                        params.silence_periods
-                    );
-                }
-                continue;
-            }
+            // Silence is detected by the mechanization thread, whose wait ends on time (the
+            // source's wait may overrun: iceoryx2's listener times out in kernel ticks).
+            ImuPoll::Timeout => continue,
             ImuPoll::End => {
                 tracing::info!(source = %name, "IMU source ended");
                 shared.imu_ended.store(true, Ordering::Release);
@@ -77,8 +70,7 @@ pub fn run(
             }
         };
         let now = monotonic_ns();
-        last_arrival = now;
-        c.last_arrival_ns.store(now, Ordering::Relaxed);
+        c.last_arrival_ns.store(now, Ordering::Release);
         c.received.add(1);
         if shared.imu_lost.load(Ordering::Relaxed) {
             shared.imu_lost.store(false, Ordering::Release);

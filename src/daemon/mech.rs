@@ -8,6 +8,11 @@
 //! build and publish the solution every `solution_every` samples; record the own-work latency
 //! (pop to publish) and the arrival-to-publish latency. Nothing here allocates, locks or makes
 //! a system call except the publish (and waking the aiding thread when it sleeps).
+//!
+//! Silence: while the queue is empty the thread waits at most until the IMU's silence limit
+//! (the ingest thread's last arrival plus `silence_periods` sample periods); if nothing came
+//! by then it sets [`Shared::imu_lost`] and publishes the last solution once more, marked
+//! `IMU_LOST` and `INVALID`. Its own wait ends on time, whatever the source's wait does.
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
@@ -62,10 +67,11 @@ pub fn run(
                 || shared.imu_lost.load(Ordering::Relaxed) != lost_announced
                 || shared.imu_ended.load(Ordering::Relaxed)
         };
-        waiter.wait_until(ready, Duration::from_millis(100));
+        waiter.wait_until(ready, wait_limit(&shared));
         if shared.stopping() {
             break;
         }
+        check_silence(&shared);
         while let Some(s) = shared.imu_queue.pop() {
             let t0 = monotonic_ns();
             while let Some(corr) = shared.correction_queue.pop() {
@@ -141,4 +147,39 @@ pub fn run(
     // The aiding thread finishes the records it has, then stops.
     shared.mech_done.store(true, Ordering::Release);
     wake_aiding.wake();
+}
+
+/// How long to wait for a sample: 100 ms, or until the IMU's silence limit if sooner.
+fn wait_limit(shared: &Shared) -> Duration {
+    const MAX: Duration = Duration::from_millis(100);
+    let silence = shared.silence_ns.load(Ordering::Acquire);
+    if silence == 0 || shared.imu_lost.load(Ordering::Relaxed) {
+        return MAX;
+    }
+    let last = shared.ingest.last_arrival_ns.load(Ordering::Acquire);
+    let left = last + silence - monotonic_ns();
+    // A few microseconds past the limit, so that the check after the wait sees it passed.
+    Duration::from_nanos(left.max(0) as u64 + 5_000).min(MAX)
+}
+
+/// Sets [`Shared::imu_lost`] when no sample has arrived within the silence limit (and the
+/// source has not simply ended).
+fn check_silence(shared: &Shared) {
+    let silence = shared.silence_ns.load(Ordering::Acquire);
+    if silence == 0
+        || shared.imu_lost.load(Ordering::Relaxed)
+        || shared.imu_ended.load(Ordering::Relaxed)
+        || !shared.imu_queue.is_empty()
+    {
+        return;
+    }
+    let now = monotonic_ns();
+    let last = shared.ingest.last_arrival_ns.load(Ordering::Acquire);
+    if now - last > silence {
+        shared.imu_lost.store(true, Ordering::Release);
+        tracing::warn!(
+            silent_ms = (now - last) as f64 * 1e-6,
+            "IMU lost: no sample within the silence limit"
+        );
+    }
 }

@@ -126,8 +126,12 @@ pub struct QueuedSample {
 pub struct Shared {
     /// Set by the main thread to stop every thread.
     pub stop: AtomicBool,
-    /// Set by the ingest thread while the IMU source is silent.
+    /// Set by the mechanization thread when no sample has arrived for `silence_ns`, cleared by
+    /// the ingest thread at the next sample.
     pub imu_lost: AtomicBool,
+    /// How long without a sample makes the IMU lost (ns); set by the ingest thread from its
+    /// source's nominal rate (0 before: no detection).
+    pub silence_ns: AtomicI64,
     /// Set by the ingest thread when its source has ended.
     pub imu_ended: AtomicBool,
     /// Set by the mechanization thread when it has stopped (after its last record).
@@ -158,6 +162,7 @@ impl Shared {
         Self {
             stop: AtomicBool::new(false),
             imu_lost: AtomicBool::new(false),
+            silence_ns: AtomicI64::new(0),
             imu_ended: AtomicBool::new(false),
             mech_done: AtomicBool::new(false),
             solution_every: AtomicU64::new(solution_every.max(1)),
