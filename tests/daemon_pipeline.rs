@@ -194,6 +194,7 @@ fn spec(
             corrections: 64,
         },
         solution_every: 1,
+        aiding_period: Duration::from_millis(5),
         threads: [ThreadSettings::default(); 3],
     }
 }

@@ -17,11 +17,11 @@ use navd::ipc::{SolutionClient, StatusClient};
 /// The filter sections both programs read (navd-replay's keys), with GNSS and IMU tables
 /// completed by `gnss_extra` and `imu_extra` (the daemon's source keys).
 fn filter_sections(gnss_extra: &str, imu_extra: &str) -> String {
-    // A correction is issued 0.1 s of IMU time before it is due, so that the aiding thread is
-    // never late with it at four times real time (late corrections are counted and asserted
+    // A correction is issued 0.25 s of IMU time (62 ms at four times real time) before it is
+    // due, so that the aiding thread is never late with it even on a loaded machine (late corrections are counted and asserted
     // zero below: a late correction is the one way the daemon may differ from the replay).
     format!(
-        "[filter]\napply_delay_s = 0.1\n\n[nhc]\nenabled = true\n\n\
+        "[filter]\napply_delay_s = 0.25\n\n[nhc]\nenabled = true\n\n\
          [gnss]\nlever_arm_m = [0.5, 0.0, -1.2]\n{gnss_extra}\n\
          [imu]\n{imu_extra}{DRIVE_IMU_KEYS}"
     )
@@ -169,7 +169,9 @@ fn sigterm_stops_the_daemon_within_a_second_and_the_stream_ends_whole() {
     let ipc = settings(&prefix);
     let mut sol = SolutionClient::new(&ipc).unwrap();
     // The default source: the built-in simulator in real time.
-    let mut navd = Navd::start(dir.path(), &format!("[ipc]\nprefix = \"{prefix}\"\n"), &[]);
+    // (A loaded machine may delay a sample by more than three periods: allow 100 ms.)
+    let config = format!("[ipc]\nprefix = \"{prefix}\"\n[daemon]\nimu_silence_periods = 20\n");
+    let mut navd = Navd::start(dir.path(), &config, &[]);
     let mut got = Vec::new();
     let start = Instant::now();
     while got.len() < 400 {

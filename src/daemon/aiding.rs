@@ -24,11 +24,15 @@ use super::wait::Waiter;
 
 /// Runs the aiding loop until a stop is requested, or the mechanization thread has stopped and
 /// every record is processed.
+///
+/// Without records the thread waits up to `period` (the mechanization thread does not wake
+/// it per record; see [`super::mech`]), then takes every record that has arrived.
 pub fn run(
     mut filter: AnyAiding,
     mut sources: Vec<Box<dyn AidSource>>,
     shared: Arc<Shared>,
     waiter: Waiter,
+    period: Duration,
 ) {
     waiter.register();
     let c = &shared.aiding;
@@ -51,7 +55,7 @@ pub fn run(
                     || shared.stopping()
                     || shared.mech_done.load(std::sync::atomic::Ordering::Relaxed)
             },
-            Duration::from_millis(100),
+            period,
         );
         if shared.stopping() {
             break;

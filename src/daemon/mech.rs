@@ -7,7 +7,8 @@
 //! corrections); push the record to the aiding thread (a full queue drops it and counts);
 //! build and publish the solution every `solution_every` samples; record the own-work latency
 //! (pop to publish) and the arrival-to-publish latency. Nothing here allocates, locks or makes
-//! a system call except the publish (and waking the aiding thread when it sleeps).
+//! a system call except the publish: the aiding thread is not woken per record (it runs every
+//! aiding period, or at once when the record queue is half full).
 //!
 //! Silence: while the queue is empty the thread waits at most until the IMU's silence limit
 //! (the ingest thread's last arrival plus `silence_periods` sample periods); if nothing came
@@ -83,9 +84,13 @@ pub fn run(
             let rec = nominal.step(&s.inc);
             match shared.record_queue.push(rec) {
                 Ok(()) => {
-                    c.record_queue_high_water
-                        .max(shared.record_queue.len() as u64);
-                    wake_aiding.wake();
+                    let len = shared.record_queue.len();
+                    c.record_queue_high_water.max(len as u64);
+                    // The aiding thread wakes by itself every aiding period; waking it here
+                    // would put a system call on every sample. Only a filling queue does.
+                    if 2 * len >= shared.record_queue.capacity() {
+                        wake_aiding.wake();
+                    }
                 }
                 Err(_) => c.record_queue_full.add(1),
             }

@@ -68,6 +68,8 @@ pub struct PipelineSpec {
     pub queues: QueueSizes,
     /// Publish every this many samples.
     pub solution_every: u64,
+    /// The aiding thread's period when it waits for records.
+    pub aiding_period: Duration,
     /// Scheduling of the ingest, mechanization and aiding threads.
     pub threads: [ThreadSettings; 3],
 }
@@ -141,6 +143,7 @@ impl Pipeline {
             let aiding_cfg = spec.aiding;
             let states = spec.states;
             let make = spec.aids;
+            let period = spec.aiding_period;
             handles.push((
                 "aiding",
                 spawn(
@@ -151,7 +154,7 @@ impl Pipeline {
                         match make() {
                             Ok(sources) => {
                                 let _ = ready.send(("aiding", Ok(())));
-                                super::aiding::run(filter, sources, shared, wait_aiding);
+                                super::aiding::run(filter, sources, shared, wait_aiding, period);
                             }
                             Err(e) => {
                                 let _ = ready.send(("aiding", Err(e.to_string())));

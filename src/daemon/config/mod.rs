@@ -118,6 +118,10 @@ pub struct DaemonSection {
     /// Log filter (tracing's `EnvFilter` syntax: `info`, `navd=debug,iceoryx2=warn`);
     /// `RUST_LOG` overrides it. Reloaded on SIGHUP. Default `info`.
     pub log: String,
+    /// The aiding thread runs every this many ms (it takes every epoch record that arrived
+    /// meanwhile); a correction is ready about this much after its epoch, so keep it well
+    /// below `filter.apply_delay_s`. 0.1..=100. Default 5.
+    pub aiding_period_ms: f64,
     /// Lock the process's memory (`mlockall`), so that no page fault delays a sample. Needs
     /// `LimitMEMLOCK`; refused: a warning. Default false.
     pub lock_memory: bool,
@@ -129,6 +133,7 @@ impl Default for DaemonSection {
             solution_every: 1,
             status_period_s: 1.0,
             imu_silence_periods: 3.0,
+            aiding_period_ms: 5.0,
             log: "info".into(),
             lock_memory: false,
         }
@@ -470,7 +475,15 @@ impl DaemonConfig {
             ..NominalConfig::default()
         };
 
-        let daemon_checks: [(&str, bool, &str); 7] = [
+        let period_ok = daemon.aiding_period_ms.is_finite()
+            && (0.1..=100.0).contains(&daemon.aiding_period_ms)
+            && daemon.aiding_period_ms * 1e-3 < built.cfg.apply_delay_s.max(1e-3);
+        let daemon_checks: [(&str, bool, &str); 8] = [
+            (
+                "daemon.aiding_period_ms",
+                period_ok,
+                "must be in [0.1, 100] ms and below filter.apply_delay_s",
+            ),
             (
                 "daemon.solution_every",
                 daemon.solution_every >= 1,
