@@ -51,7 +51,8 @@ fn phone_imu_and_ublox_through_the_filter_stay_at_the_gnss_accuracy() {
     let cfg_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/replay_comma2k19.toml");
     let cfg = ReplayConfig::load(&cfg_path).unwrap();
     let built = cfg.aiding("replay_comma2k19.toml").unwrap().unwrap();
-    let mut nav = AidedNavigator::new(built.cfg, built.states, NominalConfig::default(), true);
+    let nominal = NominalConfig::for_filter(cfg.mechanization.frame, &built.cfg);
+    let mut nav = AidedNavigator::new(built.cfg, built.states, nominal, true);
     let mut builder = IncrementBuilder::new(built.limits);
     let mut k = 0;
     let mut epochs = Vec::new();

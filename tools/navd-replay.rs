@@ -276,10 +276,7 @@ fn run_aided_replay(
     .with_lenient(args.lenient);
     let progress = (std::io::stderr().is_terminal() && !args.quiet && total_bytes > 0)
         .then(|| Progress::start(bytes_read, total_bytes));
-    let nominal = NominalConfig {
-        mech: cfg.mechanization.frame,
-        ..NominalConfig::default()
-    };
+    let nominal = NominalConfig::for_filter(cfg.mechanization.frame, &built.cfg);
     let mut nav = AidedNavigator::new(built.cfg, built.states, nominal, true);
     if args.smooth {
         nav.enable_smoothing();

@@ -33,6 +33,20 @@ pub struct NominalConfig {
     pub bias_decay: [f64; 2],
 }
 
+impl NominalConfig {
+    /// The nominal navigator that goes with the filter `cfg`, in frame `mech`: the bias
+    /// estimates decay as the filter's bias model says ([`crate::errstate::model::bias_decay`]),
+    /// the other settings are the defaults. `navd-replay` and the daemon both use it.
+    pub fn for_filter(mech: MechKind, cfg: &crate::filter::config::AidingConfig) -> Self {
+        use crate::errstate::model::bias_decay;
+        Self {
+            mech,
+            bias_decay: [bias_decay(&cfg.imu.accel), bias_decay(&cfg.imu.gyro)],
+            ..Self::default()
+        }
+    }
+}
+
 impl Default for NominalConfig {
     fn default() -> Self {
         Self {

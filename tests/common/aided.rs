@@ -153,7 +153,8 @@ fn run_scenario_inner(
         cfg.gnss.lever_arm_b = g.lever_arm_b;
     }
     configure(&mut cfg, &sim.initial_state());
-    let mut nav = AidedNavigator::new(cfg, states, NominalConfig::default(), true);
+    let nominal = NominalConfig::for_filter(navd::mech::MechKind::Ned, &cfg);
+    let mut nav = AidedNavigator::new(cfg, states, nominal, true);
     if smooth {
         nav.enable_smoothing();
     }

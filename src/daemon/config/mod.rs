@@ -470,10 +470,7 @@ impl DaemonConfig {
             .aiding(file)
             .map_err(|e| replay_error(text, file, e))?
             .expect("[filter] is always present");
-        let nominal = NominalConfig {
-            mech: filter_sections.mechanization.frame,
-            ..NominalConfig::default()
-        };
+        let nominal = NominalConfig::for_filter(filter_sections.mechanization.frame, &built.cfg);
 
         let period_ok = daemon.aiding_period_ms.is_finite()
             && (0.1..=100.0).contains(&daemon.aiding_period_ms)

@@ -188,3 +188,17 @@ fn only_the_run_time_keys_reload_without_a_restart() {
     let c = parse("[queues]\nimu = 64\n[filter]\nstates = 21\n").unwrap();
     assert_eq!(a.restart_needed(&c), ["queues", "filter sections"]);
 }
+
+#[test]
+fn a_gauss_markov_bias_estimate_decays_with_its_correlation_time() {
+    // Gyro bias purely first-order Gauss-Markov (no turn-on bias): the filter models
+    // d(db)/dt = -db/tau, so the nominal estimate must decay at 1/tau too; the accelerometer
+    // has a random-constant bias, which does not decay.
+    let c = parse(
+        "[imu]\nrate_hz = 100.0\n[imu.gyro]\nbias_deg_per_h = 0.0\narw_deg_per_sqrt_h = 0.1\n\
+         bias_instability_deg_per_h = 3.5\nbias_correlation_time_s = 250.0\n\
+         [imu.accel]\nbias_mg = 1.0\nvrw_m_per_s_per_sqrt_h = 0.02\n",
+    )
+    .unwrap();
+    assert_eq!(c.nominal.bias_decay, [0.0, 1.0 / 250.0]);
+}
