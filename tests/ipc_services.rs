@@ -9,8 +9,8 @@ use std::thread;
 use std::time::Duration;
 
 use ipc_common::{settings, solution, status};
+use navd::formats::solution::same_bits;
 use navd::ipc::abi::{NavSolution, NavStatus};
-use navd::ipc::csv::same_bits;
 use navd::ipc::{
     IpcError, NavdNode, Overflow, SolutionClient, SolutionPublisher, SolutionSubscriber,
     StatusClient, StatusPublisher, WaitMode,

@@ -131,7 +131,7 @@ impl SolutionWriter<std::io::BufWriter<std::fs::File>> {
 impl<W: Write> SolutionWriter<W> {
     /// Writes the header to `out`; `file` names it in errors.
     pub fn new(mut out: W, file: String) -> Result<Self, WriteError> {
-        let header = SOLUTION_COLUMNS.join(",") + "\n";
+        let header = self::header() + "\n";
         out.write_all(header.as_bytes())
             .map_err(|source| WriteError {
                 file: file.clone(),
@@ -163,21 +163,70 @@ impl<W: Write> SolutionWriter<W> {
     }
 }
 
-/// Reads a whole solution CSV (tests and comparisons), checking the header and every number.
-pub fn read_solutions(path: impl AsRef<Path>) -> Result<Vec<NavSolution>, ReadError> {
-    let path = path.as_ref();
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ReadError::Io {
-        file: file.clone(),
-        source,
-    })?;
+/// The header line (without newline): [`SOLUTION_COLUMNS`] joined by commas.
+pub fn header() -> String {
+    SOLUTION_COLUMNS.join(",")
+}
+
+/// Parses one data row (without or with its line ending). `layout_version` is not in the
+/// file: the solution gets [`LAYOUT_VERSION`].
+pub fn parse_row(line: &str) -> Result<NavSolution, LineError> {
+    let cols: Vec<&str> = line.trim_end().split(',').collect();
+    if cols.len() != SOLUTION_COLUMNS.len() {
+        return Err(LineError::ColumnCount {
+            expected: SOLUTION_COLUMNS.len(),
+            found: cols.len(),
+        });
+    }
+    let bad = |k: usize| LineError::BadNumber {
+        column: k + 1,
+        name: SOLUTION_COLUMNS[k],
+        text: cols[k].to_string(),
+    };
+    let u = |k: usize| cols[k].parse::<u64>().map_err(|_| bad(k));
+    let i = |k: usize| cols[k].parse::<i64>().map_err(|_| bad(k));
+    let f = |k: usize| cols[k].parse::<f64>().map_err(|_| bad(k));
+    let f3 = |k: usize| -> Result<[f64; 3], LineError> { Ok([f(k)?, f(k + 1)?, f(k + 2)?]) };
+    let small = |k: usize| u32::try_from(u(k)?).map_err(|_| bad(k));
+    Ok(NavSolution {
+        layout_version: LAYOUT_VERSION,
+        seq: u(0)?,
+        flags: small(1)?,
+        phase: small(2)?,
+        t_imu_ns: i(3)?,
+        t_arrival_ns: i(4)?,
+        t_publish_ns: i(5)?,
+        t_imu_send_ns: i(6)?,
+        gps_week: i32::try_from(i(7)?).map_err(|_| bad(7))?,
+        gps_tow_s: f(8)?,
+        lat_rad: f(9)?,
+        lon_rad: f(10)?,
+        h_m: f(11)?,
+        v_n_mps: f3(12)?,
+        q_b_n: [f(15)?, f(16)?, f(17)?, f(18)?],
+        euler_rad: f3(19)?,
+        w_ib_b_rps: f3(22)?,
+        f_b_mps2: f3(25)?,
+        bias_acc_mps2: f3(28)?,
+        bias_gyro_rps: f3(31)?,
+        sigma_pos_n_m: f3(34)?,
+        sigma_vel_n_mps: f3(37)?,
+        sigma_att_n_rad: f3(40)?,
+        coasting_s: f(43)?,
+        rejected_measurements: u(44)?,
+        rejected_imu_samples: u(45)?,
+    })
+}
+
+/// Parses the text of a whole solution CSV (the header, then rows); `file` names it in errors.
+pub fn parse_solutions(text: &str, file: &str) -> Result<Vec<NavSolution>, ReadError> {
     let mut lines = text.lines().enumerate();
-    let header = SOLUTION_COLUMNS.join(",");
+    let header = header();
     match lines.next() {
         Some((_, h)) if h.trim_end() == header => {}
         Some((_, h)) => {
             return Err(ReadError::Line {
-                file,
+                file: file.to_owned(),
                 line: 1,
                 reason: LineError::Header {
                     expected: header,
@@ -187,69 +236,42 @@ pub fn read_solutions(path: impl AsRef<Path>) -> Result<Vec<NavSolution>, ReadEr
         }
         None => {
             return Err(ReadError::Empty {
-                file,
+                file: file.to_owned(),
                 what: "header",
             });
         }
     }
-    let mut out = Vec::new();
-    for (i, line) in lines {
-        let n = i as u64 + 1;
-        let cols: Vec<&str> = line.trim_end().split(',').collect();
-        if cols.len() != SOLUTION_COLUMNS.len() {
-            return Err(ReadError::Line {
-                file,
-                line: n,
-                reason: LineError::ColumnCount {
-                    expected: SOLUTION_COLUMNS.len(),
-                    found: cols.len(),
-                },
-            });
-        }
-        let bad = |k: usize| ReadError::Line {
-            file: file.clone(),
-            line: n,
-            reason: LineError::BadNumber {
-                column: k + 1,
-                name: SOLUTION_COLUMNS[k],
-                text: cols[k].to_string(),
-            },
-        };
-        let u = |k: usize| cols[k].parse::<u64>().map_err(|_| bad(k));
-        let i = |k: usize| cols[k].parse::<i64>().map_err(|_| bad(k));
-        let f = |k: usize| cols[k].parse::<f64>().map_err(|_| bad(k));
-        let f3 = |k: usize| -> Result<[f64; 3], ReadError> { Ok([f(k)?, f(k + 1)?, f(k + 2)?]) };
-        let small = |k: usize| u32::try_from(u(k)?).map_err(|_| bad(k));
-        out.push(NavSolution {
-            layout_version: LAYOUT_VERSION,
-            seq: u(0)?,
-            flags: small(1)?,
-            phase: small(2)?,
-            t_imu_ns: i(3)?,
-            t_arrival_ns: i(4)?,
-            t_publish_ns: i(5)?,
-            t_imu_send_ns: i(6)?,
-            gps_week: i32::try_from(i(7)?).map_err(|_| bad(7))?,
-            gps_tow_s: f(8)?,
-            lat_rad: f(9)?,
-            lon_rad: f(10)?,
-            h_m: f(11)?,
-            v_n_mps: f3(12)?,
-            q_b_n: [f(15)?, f(16)?, f(17)?, f(18)?],
-            euler_rad: f3(19)?,
-            w_ib_b_rps: f3(22)?,
-            f_b_mps2: f3(25)?,
-            bias_acc_mps2: f3(28)?,
-            bias_gyro_rps: f3(31)?,
-            sigma_pos_n_m: f3(34)?,
-            sigma_vel_n_mps: f3(37)?,
-            sigma_att_n_rad: f3(40)?,
-            coasting_s: f(43)?,
-            rejected_measurements: u(44)?,
-            rejected_imu_samples: u(45)?,
-        });
-    }
-    Ok(out)
+    lines
+        .map(|(i, line)| {
+            parse_row(line).map_err(|reason| ReadError::Line {
+                file: file.to_owned(),
+                line: i as u64 + 1,
+                reason,
+            })
+        })
+        .collect()
+}
+
+/// Reads a whole solution CSV (tests and comparisons), checking the header and every number.
+pub fn read_solutions(path: impl AsRef<Path>) -> Result<Vec<NavSolution>, ReadError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ReadError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    parse_solutions(&text, &file)
+}
+
+/// True when `a` and `b` hold the same bits in every field, except that all `NaN`s are one
+/// value (`0.0` differs from `-0.0`). This is equality through the CSV: the shortest
+/// round-trip decimal is a bijection on the bits of every non-NaN `f64`.
+pub fn same_bits(a: &NavSolution, b: &NavSolution) -> bool {
+    let mut ra = Vec::with_capacity(1024);
+    let mut rb = Vec::with_capacity(1024);
+    push_row(&mut ra, a);
+    push_row(&mut rb, b);
+    a.layout_version == b.layout_version && ra == rb
 }
 
 #[cfg(test)]
@@ -334,5 +356,150 @@ mod tests {
             )
         );
         assert_eq!((b.gps_week, b.rejected_measurements), (-1, 12));
+    }
+
+    /// A solution with random bits in every field, and often a NaN, an infinity, a negative
+    /// zero or a subnormal in the floats.
+    fn random_solution(rng: &mut rand_chacha::ChaCha8Rng) -> NavSolution {
+        use rand::RngExt;
+        let mut s = NavSolution::empty();
+        let mut f = || -> f64 {
+            match rng.random_range(0..10) {
+                0 => f64::NAN,
+                1 => f64::NEG_INFINITY,
+                2 => -0.0,
+                3 => f64::from_bits(rng.random::<u64>() & 0x000f_ffff_ffff_ffff),
+                _ => f64::from_bits(rng.random::<u64>()),
+            }
+        };
+        for x in [&mut s.gps_tow_s, &mut s.lat_rad, &mut s.lon_rad, &mut s.h_m] {
+            *x = f();
+        }
+        for a in [
+            &mut s.v_n_mps,
+            &mut s.euler_rad,
+            &mut s.w_ib_b_rps,
+            &mut s.f_b_mps2,
+            &mut s.bias_acc_mps2,
+            &mut s.bias_gyro_rps,
+            &mut s.sigma_pos_n_m,
+            &mut s.sigma_vel_n_mps,
+            &mut s.sigma_att_n_rad,
+        ] {
+            a.iter_mut().for_each(|x| *x = f());
+        }
+        s.q_b_n.iter_mut().for_each(|x| *x = f());
+        s.coasting_s = f();
+        s.flags = rng.random();
+        s.seq = rng.random();
+        s.t_imu_ns = rng.random();
+        s.t_arrival_ns = rng.random();
+        s.t_publish_ns = rng.random();
+        s.t_imu_send_ns = rng.random();
+        s.gps_week = rng.random();
+        s.phase = rng.random();
+        s.rejected_measurements = rng.random();
+        s.rejected_imu_samples = rng.random();
+        s
+    }
+
+    /// Every field as raw bits, NaN canonical (the text does not keep NaN payloads); written
+    /// out field by field, independently of the row writer.
+    fn field_bits(s: &NavSolution) -> Vec<u64> {
+        let mut v = vec![
+            u64::from(s.layout_version),
+            u64::from(s.flags),
+            s.seq,
+            s.t_imu_ns as u64,
+            s.t_arrival_ns as u64,
+            s.t_publish_ns as u64,
+            s.t_imu_send_ns as u64,
+            s.gps_week as u64,
+            u64::from(s.phase),
+            s.rejected_measurements,
+            s.rejected_imu_samples,
+        ];
+        let floats = [s.gps_tow_s, s.lat_rad, s.lon_rad, s.h_m, s.coasting_s]
+            .into_iter()
+            .chain(s.v_n_mps)
+            .chain(s.q_b_n)
+            .chain(s.euler_rad)
+            .chain(s.w_ib_b_rps)
+            .chain(s.f_b_mps2)
+            .chain(s.bias_acc_mps2)
+            .chain(s.bias_gyro_rps)
+            .chain(s.sigma_pos_n_m)
+            .chain(s.sigma_vel_n_mps)
+            .chain(s.sigma_att_n_rad);
+        v.extend(floats.map(|x| if x.is_nan() { f64::NAN } else { x }.to_bits()));
+        v
+    }
+
+    #[test]
+    fn random_rows_read_back_to_the_same_bits() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..2000 {
+            let s = random_solution(&mut rng);
+            // The file has one column per field except layout_version (45 fields of the
+            // layout: 11 integers, 35 floats).
+            assert_eq!(field_bits(&s).len(), SOLUTION_COLUMNS.len() + 1);
+            let mut row = Vec::new();
+            push_row(&mut row, &s);
+            let text = String::from_utf8(row).unwrap();
+            let back = parse_row(&text).unwrap();
+            assert_eq!(field_bits(&back), field_bits(&s), "{text}");
+            assert!(same_bits(&back, &s));
+        }
+    }
+
+    #[test]
+    fn same_bits_tells_signed_zeros_apart_and_nans_equal() {
+        let mut a = NavSolution::empty();
+        a.h_m = 0.0;
+        let mut b = a;
+        assert!(same_bits(&a, &b));
+        b.h_m = -0.0;
+        assert!(!same_bits(&a, &b));
+        b.h_m = 0.0;
+        b.layout_version += 1;
+        assert!(!same_bits(&a, &b));
+        // NaN with another payload is the same NaN through the CSV.
+        a.lat_rad = f64::NAN;
+        b = a;
+        b.lat_rad = f64::from_bits(f64::NAN.to_bits() | 1);
+        assert!(same_bits(&a, &b));
+    }
+
+    #[test]
+    fn a_malformed_row_names_the_column_and_the_line() {
+        let mut row = Vec::new();
+        push_row(&mut row, &NavSolution::empty());
+        let text = String::from_utf8(row).unwrap();
+        // gps_tow_s (column 9) is NaN in an empty solution.
+        let e = parse_row(&text.replacen("NaN", "x", 1)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                LineError::BadNumber {
+                    column: 9,
+                    name: "gps_tow_s",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert_eq!(
+            parse_row("1,2,3").unwrap_err(),
+            LineError::ColumnCount {
+                expected: 46,
+                found: 3
+            }
+        );
+        let file = format!("{}\n{text}{}\n", header(), "1,2");
+        let e = parse_solutions(&file, "f.csv").unwrap_err().to_string();
+        assert!(e.starts_with("f.csv:3:"), "{e}");
+        let e = parse_solutions("seq\n", "f.csv").unwrap_err().to_string();
+        assert!(e.starts_with("f.csv:1: header"), "{e}");
     }
 }
