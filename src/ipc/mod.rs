@@ -9,8 +9,8 @@
 //! - [`publisher`], [`subscriber`]: typed ports ([`SolutionPublisher`], [`ImuSubscriber`],
 //!   ...) with the event service of the same name; the waiting choices ([`WaitMode`]).
 //! - [`client`]: [`SolutionClient`] and [`StatusClient`] for autonomy processes.
-//! - [`convert`]: wire messages to and from navd's types. The solution as a CSV row is
-//!   [`crate::formats::solution`].
+//! - [`convert`]: wire messages to and from navd's types; [`describe`]: flags and phases in
+//!   words. The solution as a CSV row is [`crate::formats::solution`].
 //!
 //! Every service is a publish-subscribe service plus an event service of the same name: the
 //! publisher sends a sample and then notifies, so that a subscriber can sleep on the event
@@ -19,6 +19,7 @@
 pub mod abi;
 pub mod client;
 pub mod convert;
+pub mod describe;
 pub mod error;
 pub mod message;
 pub mod node;
