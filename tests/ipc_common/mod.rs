@@ -2,6 +2,8 @@
 //! binaries run in parallel), and deterministic payloads with a distinct value in every field.
 #![allow(dead_code)]
 
+pub mod layout;
+
 use navd::ipc::IpcSettings;
 use navd::ipc::abi::{LatencyPercentiles, NavSolution, NavStatus, solution_flags};
 
