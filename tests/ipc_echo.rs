@@ -269,3 +269,30 @@ fn a_stopped_echo_never_holds_up_the_publisher() {
         (n - buffer..n).map(solution),
     );
 }
+
+#[test]
+fn a_closed_stdout_ends_the_echo_quietly() {
+    // `navd-echo --csv - | head`: the reader goes away; the echo ends with status 0.
+    let s = ipc_common::settings("echo-pipe");
+    let node = NavdNode::new(&s, "navd").unwrap();
+    let sol = SolutionPublisher::new(&node).unwrap();
+    let mut child = echo()
+        .args(["--prefix", &s.prefix, "--csv", "-"])
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    wait_for(1, || sol.subscriber_count());
+    // A dozen rows fill the writer's buffer (8 KiB); its first write to the closed pipe ends it.
+    let start = Instant::now();
+    let mut k = 0;
+    while child.try_wait().unwrap().is_none() {
+        assert!(start.elapsed() < Duration::from_secs(10), "still running");
+        sol.publish(&solution(k % 40)).unwrap();
+        k += 1;
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("ERROR"), "{stderr}");
+}

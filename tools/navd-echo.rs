@@ -433,6 +433,14 @@ fn run(cli: &Cli) -> Result<bool> {
     Ok(end != End::Timeout)
 }
 
+/// True when the error comes from writing to a closed pipe.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let level = if cli.verbose {
@@ -452,6 +460,8 @@ fn main() -> std::process::ExitCode {
     match run(&cli) {
         Ok(true) => std::process::ExitCode::SUCCESS,
         Ok(false) => std::process::ExitCode::FAILURE,
+        // The reader of stdout went away (`navd-echo --csv - | head`): a normal end.
+        Err(e) if is_broken_pipe(&e) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             tracing::error!("{e:#}");
             std::process::ExitCode::FAILURE
