@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::{MessagingPattern, ServiceName, ipc};
 use iceoryx2::service::Service;
+use ipc_common::child::Guard;
 use ipc_common::layout::rust_layouts;
 use ipc_common::{solution, status};
 use navd::formats::solution::{parse_solutions, same_bits};
@@ -98,7 +99,8 @@ fn ctypes_layouts_equal_the_rust_layouts() {
 }
 
 /// Runs the client to completion (at most `limit`), reading its output meanwhile.
-fn finish(child: std::process::Child, limit: Duration) -> Output {
+fn finish(child: Guard, limit: Duration) -> Output {
+    let child = child.take();
     let pid = child.id() as i32;
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || tx.send(child.wait_with_output().unwrap()));
@@ -114,7 +116,8 @@ fn finish(child: std::process::Child, limit: Duration) -> Output {
 }
 
 /// Waits until `ok()`; fails with the client's stderr if it exits first or after 20 s.
-fn wait_until(what: &str, child: &mut std::process::Child, ok: impl Fn() -> bool) {
+fn wait_until(what: &str, child: &mut Guard, ok: impl Fn() -> bool) {
+    let child = child.get();
     let start = Instant::now();
     while !ok() {
         let exited = child.try_wait().unwrap();
@@ -144,7 +147,7 @@ fn receive_case(test: &str, python_first: bool) {
         ipc::Service::does_exist(&name, &config, pattern).unwrap()
     };
     let (mut child, node) = if python_first {
-        let mut child = cmd.spawn().unwrap();
+        let mut child = Guard::new(cmd.spawn().unwrap());
         for topic in [Topic::Solution, Topic::Status] {
             wait_until("services", &mut child, || {
                 exists(topic, MessagingPattern::PublishSubscribe)
@@ -154,7 +157,7 @@ fn receive_case(test: &str, python_first: bool) {
         (child, NavdNode::new(&s, "navd").unwrap())
     } else {
         let node = NavdNode::new(&s, "navd").unwrap();
-        (cmd.spawn().unwrap(), node)
+        (Guard::new(cmd.spawn().unwrap()), node)
     };
     // Opening what the other side created succeeds only with identical settings.
     let sol = SolutionPublisher::new(&node).unwrap();
@@ -208,12 +211,48 @@ fn the_client_times_out_when_nothing_comes() {
     }
     let s = IpcSettings::with_prefix(ipc_common::prefix("py-timeout"));
     let out = finish(
-        python()
-            .args(["--prefix", &s.prefix, "--timeout", "0.3"])
-            .spawn()
-            .unwrap(),
+        Guard::new(
+            python()
+                .args(["--prefix", &s.prefix, "--timeout", "0.3"])
+                .spawn()
+                .unwrap(),
+        ),
         Duration::from_secs(20),
     );
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nothing arrived for 0.3 s"));
+}
+
+#[test]
+fn sigint_and_sigterm_end_the_client_with_everything_received() {
+    if !python_ready("sigint_and_sigterm_end_the_client_with_everything_received") {
+        return;
+    }
+    for (i, sig) in [libc::SIGINT, libc::SIGTERM].into_iter().enumerate() {
+        let s = ipc_common::settings(&format!("py-signal-{i}"));
+        let node = NavdNode::new(&s, "navd").unwrap();
+        let sol = SolutionPublisher::new(&node).unwrap();
+        let mut child = Guard::new(
+            python()
+                .args(["--prefix", &s.prefix, "--csv"])
+                .spawn()
+                .unwrap(),
+        );
+        wait_until("Python subscriber", &mut child, || {
+            sol.subscriber_count() >= 1
+        });
+        for k in 0..5 {
+            // In the client's buffer when publish returns.
+            assert_eq!(sol.publish(&solution(k)).unwrap(), 1);
+        }
+        // SAFETY: kill(2) on our own child's pid.
+        assert_eq!(unsafe { libc::kill(child.get().id() as i32, sig) }, 0);
+        let out = finish(child, Duration::from_secs(20));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "signal {sig}: {stderr}");
+        assert!(stderr.contains("5 solutions from"), "{stderr}");
+        let got = parse_solutions(&String::from_utf8(out.stdout).unwrap(), "stdout").unwrap();
+        assert_eq!(got.len(), 5);
+        assert!(got.iter().zip(0..).all(|(g, k)| same_bits(g, &solution(k))));
+    }
 }

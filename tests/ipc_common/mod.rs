@@ -2,6 +2,7 @@
 //! binaries run in parallel), and deterministic payloads with a distinct value in every field.
 #![allow(dead_code)]
 
+pub mod child;
 pub mod layout;
 
 use navd::ipc::IpcSettings;

@@ -30,6 +30,7 @@ import argparse
 import ctypes
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -390,7 +391,8 @@ class Client:
 
     def receive(self, timeout_s):
         """The next message, sleeping on the event listener at most timeout_s; None if none
-        came. Waits in slices of at most 0.1 s so that Python sees signals."""
+        came, or when a signal interrupted the wait (so that the caller can look at its stop
+        flag). Waits in slices of at most 0.1 s so that Python's signal handlers run."""
         deadline = time.monotonic() + timeout_s
         while True:
             msg = self.try_receive()
@@ -399,7 +401,11 @@ class Client:
             left = deadline - time.monotonic()
             if left <= 0:
                 return None
-            self.listener.timed_wait(self._iox2.Duration.from_secs_f64(min(left, 0.1)))
+            try:
+                self.listener.timed_wait(self._iox2.Duration.from_secs_f64(min(left, 0.1)))
+            except self._iox2.ListenerWaitError:
+                # InterruptSignal: a signal arrived during the wait.
+                return self.try_receive()
 
 
 class SolutionClient(Client):
@@ -456,8 +462,10 @@ def main(argv=None):
     settings = Settings.from_toml_file(args.ipc_config) if args.ipc_config else Settings()
     if args.prefix:
         settings.prefix = args.prefix
-    # SIGTERM as SIGINT: a KeyboardInterrupt between two waits.
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    # SIGINT and SIGTERM set a flag that the loop looks at between two waits.
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
 
     solutions = SolutionClient(settings)
     status = StatusClient(settings) if args.status else None
@@ -466,8 +474,22 @@ def main(argv=None):
     n = 0
     last = time.monotonic()
     code = 0
+
+    def emit(s):
+        """Prints one solution; False when stdout is closed (`| head`: a normal end)."""
+        try:
+            print(solution_row(s) if args.csv else solution_line(s))
+            return True
+        except BrokenPipeError:
+            # Point stdout at /dev/null so that Python's final flush does not fail again.
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return False
+
+    def more():
+        return args.count is None or n < args.count
+
     try:
-        while args.count is None or n < args.count:
+        while more() and not stop:
             got = False
             while status is not None:
                 st = status.try_receive()
@@ -479,7 +501,8 @@ def main(argv=None):
             if s is not None:
                 got = True
                 n += 1
-                print(solution_row(s) if args.csv else solution_line(s))
+                if not emit(s):
+                    break
             now = time.monotonic()
             if got:
                 last = now
@@ -488,9 +511,20 @@ def main(argv=None):
                     args.timeout, solutions.service), file=sys.stderr)
                 code = 1
                 break
+        # Stopped by a signal: what is already in the buffer arrived before it.
+        while stop and more():
+            s = solutions.try_receive()
+            if s is None:
+                break
+            n += 1
+            if not emit(s):
+                break
     except KeyboardInterrupt:
         pass
-    sys.stdout.flush()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        pass
     print("navd_client.py: %d solutions from %s" % (n, solutions.service), file=sys.stderr)
     return code
 
