@@ -9,6 +9,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use ipc_common::child::Guard;
 use ipc_common::{solution, status};
 use navd::formats::solution::{parse_solutions, read_solutions, same_bits};
 use navd::ipc::abi::NavSolution;
@@ -20,10 +21,22 @@ fn echo() -> Command {
     c
 }
 
-/// A running navd-echo whose output is read from the start (a full pipe would stop it).
+/// A running navd-echo whose output is read from the start (a full pipe would stop it),
+/// killed if the test fails before it ends.
 struct Running {
     pid: i32,
     done: std::sync::mpsc::Receiver<Output>,
+    finished: bool,
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        // Not reaped yet while the waiting thread has not sent the output: the pid is ours.
+        if !self.finished && self.done.try_recv().is_err() {
+            // SAFETY: kill(2) on our own child's pid.
+            unsafe { libc::kill(self.pid, libc::SIGKILL) };
+        }
+    }
 }
 
 fn spawn(cmd: &mut Command) -> Running {
@@ -31,7 +44,11 @@ fn spawn(cmd: &mut Command) -> Running {
     let pid = child.id() as i32;
     let (tx, done) = std::sync::mpsc::channel();
     std::thread::spawn(move || tx.send(child.wait_with_output().unwrap()));
-    Running { pid, done }
+    Running {
+        pid,
+        done,
+        finished: false,
+    }
 }
 
 impl Running {
@@ -41,12 +58,16 @@ impl Running {
     }
 
     /// Waits for the exit at most `limit`; kills it then, so that a hang fails the test.
-    fn finish(self, limit: Duration) -> Output {
+    fn finish(mut self, limit: Duration) -> Output {
         match self.done.recv_timeout(limit) {
-            Ok(out) => out,
+            Ok(out) => {
+                self.finished = true;
+                out
+            }
             Err(_) => {
                 self.signal(libc::SIGKILL);
                 let out = self.done.recv().unwrap();
+                self.finished = true;
                 panic!(
                     "navd-echo still running after {limit:?}; stderr:\n{}",
                     String::from_utf8_lossy(&out.stderr)
@@ -276,22 +297,24 @@ fn a_closed_stdout_ends_the_echo_quietly() {
     let s = ipc_common::settings("echo-pipe");
     let node = NavdNode::new(&s, "navd").unwrap();
     let sol = SolutionPublisher::new(&node).unwrap();
-    let mut child = echo()
-        .args(["--prefix", &s.prefix, "--csv", "-"])
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
+    let mut child = Guard::new(
+        echo()
+            .args(["--prefix", &s.prefix, "--csv", "-"])
+            .spawn()
+            .unwrap(),
+    );
+    drop(child.get().stdout.take());
     wait_for(1, || sol.subscriber_count());
     // A dozen rows fill the writer's buffer (8 KiB); its first write to the closed pipe ends it.
     let start = Instant::now();
     let mut k = 0;
-    while child.try_wait().unwrap().is_none() {
+    while child.get().try_wait().unwrap().is_none() {
         assert!(start.elapsed() < Duration::from_secs(10), "still running");
         sol.publish(&solution(k % 40)).unwrap();
         k += 1;
         std::thread::sleep(Duration::from_millis(1));
     }
-    let out = child.wait_with_output().unwrap();
+    let out = child.take().wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("ERROR"), "{stderr}");

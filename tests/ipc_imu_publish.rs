@@ -6,9 +6,10 @@
 mod ipc_common;
 
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use ipc_common::child::Guard;
 use navd::daemon::clock::s_to_ns;
 use navd::daemon::source::ipc_imu::{IpcImuOptions, IpcImuSource};
 use navd::daemon::source::{ImuInput, ImuPoll, ImuSource};
@@ -56,8 +57,8 @@ fn receive(
     (imu, fixes)
 }
 
-fn finish(child: Child) -> String {
-    let out = child.wait_with_output().unwrap();
+fn finish(child: Guard) -> String {
+    let out = child.take().wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{:?}\n{err}", out.status);
     err
@@ -136,14 +137,16 @@ fn every_sample_of_a_file_arrives_in_order_with_the_readers_bits() {
     let mut src = source(&s, 200.0);
     let node = NavdNode::new(&s, "gnss-sink").unwrap();
     let gnss_sub = GnssSubscriber::new(&node).unwrap();
-    let child = driver(&s)
-        .arg("--imu")
-        .arg(&imu_path)
-        .arg("--gnss")
-        .arg(&gnss_path)
-        .args(["--speed", &speed.to_string()])
-        .spawn()
-        .unwrap();
+    let child = Guard::new(
+        driver(&s)
+            .arg("--imu")
+            .arg(&imu_path)
+            .arg("--gnss")
+            .arg(&gnss_path)
+            .args(["--speed", &speed.to_string()])
+            .spawn()
+            .unwrap(),
+    );
     let (got, fixes) = receive(&mut src, Some(&gnss_sub), n);
     let summary = finish(child);
     assert_eq!(published(&summary), n, "{summary}");
@@ -210,11 +213,13 @@ fn the_synthetic_imu_at_rest_measures_earth_rate_and_normal_gravity() {
     let n = 200; // 0.5 s
     let s = ipc_common::settings("imu-publish-rest");
     let mut src = source(&s, rate);
-    let child = driver(&s)
-        .args(["--rate-hz", "400", "--duration", "0.5", "--speed", "4"])
-        .args(["--lat-deg", "30", "--h-m", "0", "--yaw-deg", "0"])
-        .spawn()
-        .unwrap();
+    let child = Guard::new(
+        driver(&s)
+            .args(["--rate-hz", "400", "--duration", "0.5", "--speed", "4"])
+            .args(["--lat-deg", "30", "--h-m", "0", "--yaw-deg", "0"])
+            .spawn()
+            .unwrap(),
+    );
     let (got, _) = receive(&mut src, None, n);
     let summary = finish(child);
     // Increments over (0, 0.5]: 200 of them, the first ending at dt, and no more.
@@ -255,16 +260,21 @@ fn the_synthetic_imu_at_rest_measures_earth_rate_and_normal_gravity() {
 fn sigint_stops_the_driver_with_its_summary() {
     let s = ipc_common::settings("imu-publish-sigint");
     let mut src = source(&s, 500.0);
-    let child = driver(&s)
-        .args(["--rate-hz", "500", "--duration", "600"])
-        .spawn()
-        .unwrap();
+    let mut child = Guard::new(
+        driver(&s)
+            .args(["--rate-hz", "500", "--duration", "600"])
+            .spawn()
+            .unwrap(),
+    );
     // Running: some samples arrive.
     let (first, _) = receive(&mut src, None, 50);
     assert_eq!(first.len(), 50);
     let sent = Instant::now();
     // SAFETY: kill(2) on our own child's pid.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    assert_eq!(
+        unsafe { libc::kill(child.get().id() as i32, libc::SIGINT) },
+        0
+    );
     let summary = finish(child);
     assert!(sent.elapsed() < Duration::from_secs(5));
     assert!(summary.contains("stopped by a signal"), "{summary}");
