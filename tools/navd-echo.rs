@@ -354,12 +354,13 @@ fn run(cli: &Cli) -> Result<bool> {
             st.drain_notifications()?;
         }
         let mut got = false;
-        while let Some(s) = sol.try_receive()? {
+        let count_reached = |e: &Echo| cli.count.is_some_and(|n| e.solutions >= n);
+        while !count_reached(&echo) {
+            let Some(s) = sol.try_receive()? else {
+                break;
+            };
             got = true;
             echo.solution(s, monotonic_ns())?;
-            if cli.count.is_some_and(|n| echo.solutions >= n) {
-                break;
-            }
         }
         if let Some(st) = &status {
             while let Some(s) = st.try_receive()? {
@@ -370,12 +371,15 @@ fn run(cli: &Cli) -> Result<bool> {
         if got {
             last_message = Instant::now();
         }
-        if cli.count.is_some_and(|n| echo.solutions >= n) {
+        if count_reached(&echo) {
             break End::Count;
         }
         if stop.load(Ordering::Relaxed) {
             // What is already in the buffers was received before the signal: keep it.
-            while let Some(s) = sol.try_receive()? {
+            while !count_reached(&echo) {
+                let Some(s) = sol.try_receive()? else {
+                    break;
+                };
                 echo.solution(s, monotonic_ns())?;
             }
             break End::Signal;
