@@ -47,7 +47,7 @@ impl IpcSolutionSink {
 impl SolutionSink for IpcSolutionSink {
     #[inline]
     fn publish(&mut self, s: &NavSolution) -> bool {
-        match self.publisher.publish(s) {
+        match self.publisher.send_only(s) {
             Ok(_) => true,
             Err(e) => {
                 if let Some(suppressed) = self.failures.allow(super::clock::monotonic_ns()) {
@@ -56,6 +56,11 @@ impl SolutionSink for IpcSolutionSink {
                 false
             }
         }
+    }
+
+    #[inline]
+    fn wake(&mut self) {
+        self.publisher.notify();
     }
 }
 

@@ -6,7 +6,9 @@
 //! lock-free queues, no waiting); [`Nominal::step`] (sensor-error removal, mechanization, due
 //! corrections); push the record to the aiding thread (a full queue drops it and counts);
 //! build and publish the solution every `solution_every` samples; record the own-work latency
-//! (pop to publish) and the arrival-to-publish latency. Nothing here allocates, locks or makes
+//! (pop to publish: until the solution is delivered to the subscribers) and the
+//! arrival-to-publish latency; then wake blocked consumers (the event notification, a system
+//! call, outside both measurements). Nothing here allocates, locks or makes
 //! a system call except the publish: the aiding thread is not woken per record (it runs every
 //! aiding period, or at once when the record queue is half full).
 //!
@@ -30,8 +32,13 @@ use super::wait::{Waiter, Wake};
 
 /// Where solutions go (the iceoryx2 publisher in the daemon; a collector in tests).
 pub trait SolutionSink {
-    /// Publishes one solution; false if it could not be sent (counted, never retried).
+    /// Publishes one solution (delivered to the subscribers); false if it could not be sent
+    /// (counted, never retried).
     fn publish(&mut self, s: &NavSolution) -> bool;
+
+    /// Wakes consumers blocked waiting for a solution (called after `publish`, outside the
+    /// thread's own-work measurement: a system call whose cost is the consumers' wake-up).
+    fn wake(&mut self) {}
 }
 
 /// Latency recorders of the mechanization thread.
@@ -101,13 +108,15 @@ pub fn run(
                 sol.seq = seq;
                 seq += 1;
                 sol.t_publish_ns = monotonic_ns();
-                if sink.publish(&sol) {
+                let sent = sink.publish(&sol);
+                let t1 = monotonic_ns();
+                sink.wake();
+                if sent {
                     c.published.add(1);
                 } else {
                     c.publish_failed.add(1);
                 }
                 last = Some(sol);
-                let t1 = monotonic_ns();
                 latency.own.record(t1 - t0);
                 latency.arrival.record(t1 - s.meta.t_arrival_ns);
             }
@@ -137,6 +146,7 @@ pub fn run(
                 } else {
                     c.publish_failed.add(1);
                 }
+                sink.wake();
             }
         }
         let now = monotonic_ns();

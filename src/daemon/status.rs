@@ -164,11 +164,12 @@ pub fn status_line(s: &NavStatus) -> String {
         .copied()
         .unwrap_or("?");
     format!(
-        "{phase}; IMU {:.0} Hz, GNSS {:.1} Hz, {} solutions; drops {}; own p99 {:.1} us",
+        "{phase}; IMU {:.0} Hz, GNSS {:.1} Hz, {} solutions; drops {}; own p50 {:.1} p99 {:.1} us",
         s.imu_rate_hz,
         s.gnss_rate_hz,
         s.solutions_published,
         s.imu_queue_full + s.record_queue_full,
+        s.mech_latency.p50_ns as f64 * 1e-3,
         s.mech_latency.p99_ns as f64 * 1e-3
     )
 }

@@ -103,8 +103,35 @@ impl<T: Message> TopicPublisher<T> {
         self.send(msg, true)
     }
 
+    /// Sends a copy of `msg` without notifying: the sample is delivered (a polling subscriber
+    /// sees it at once) but blocked listeners sleep on until [`TopicPublisher::notify`].
+    /// Splitting the two lets a real-time thread finish its own work before it pays for the
+    /// wake-up (a system call).
+    #[inline]
+    pub fn send_only(&self, msg: &T) -> Result<usize, IpcError> {
+        self.deliver(msg, false)
+    }
+
+    /// Wakes the listeners of the event service (after [`TopicPublisher::send_only`]); a
+    /// failure is counted ([`TopicPublisher::notify_errors`]).
+    #[inline]
+    pub fn notify(&self) {
+        if self.notifier.notify().is_err() {
+            self.notify_errors.set(self.notify_errors.get() + 1);
+        }
+    }
+
     #[inline]
     fn send(&self, msg: &T, stamp: bool) -> Result<usize, IpcError> {
+        let delivered = self.deliver(msg, stamp)?;
+        // The sample is delivered; a missing wake-up only delays a blocked listener until its
+        // timeout. Counted, not logged (this runs once per sample).
+        self.notify();
+        Ok(delivered)
+    }
+
+    #[inline]
+    fn deliver(&self, msg: &T, stamp: bool) -> Result<usize, IpcError> {
         let sample = self
             .publisher
             .loan_uninit()
@@ -116,16 +143,10 @@ impl<T: Message> TopicPublisher<T> {
         if stamp {
             sample.payload_mut().stamp_send(monotonic_ns());
         }
-        let delivered = sample.send().map_err(|source| IpcError::Send {
+        sample.send().map_err(|source| IpcError::Send {
             service: Arc::clone(&self.service),
             source,
-        })?;
-        if self.notifier.notify().is_err() {
-            // The sample is delivered; a missing wake-up only delays a blocked listener until
-            // its timeout. Counted, not logged (this runs once per sample).
-            self.notify_errors.set(self.notify_errors.get() + 1);
-        }
-        Ok(delivered)
+        })
     }
 
     /// Notifications that failed so far (the samples were sent).
