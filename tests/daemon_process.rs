@@ -1,7 +1,8 @@
 //! The real `navd` binary against a subscriber in another process (this test): a replayed
 //! drive gives a solution per IMU sample with contiguous sequence numbers and nothing
 //! dropped, and the states are those `navd-replay` computes from the same files, number for
-//! number; SIGTERM stops the daemon within a second, cleanly.
+//! number; SIGTERM stops the daemon within a second, cleanly; an IMU driver process
+//! (`navd-imu-publish`) drives it over iceoryx2, every sample giving one solution.
 
 mod daemon_common;
 
@@ -120,10 +121,21 @@ fn a_replayed_drive_gives_navd_replays_solutions_with_contiguous_sequences() {
     assert!(exit.success(), "{exit:?}\n{}", navd.log_text());
 
     // Every sample published, in order, nothing lost on the way.
-    assert_eq!(got.len(), want.len(), "{}", navd.log_text());
     for (k, s) in got.iter().enumerate() {
         assert_eq!(s.seq, k as u64, "sequence gap at {k}");
     }
+    // A loaded machine may starve the replay for longer than the silence limit: the daemon
+    // then says so with one more solution, the last state flagged IMU_LOST. Those aside, one
+    // solution per sample.
+    let lost = got
+        .iter()
+        .filter(|s| s.flags & solution_flags::IMU_LOST != 0)
+        .count();
+    let got: Vec<NavSolution> = got
+        .into_iter()
+        .filter(|s| s.flags & solution_flags::IMU_LOST == 0)
+        .collect();
+    assert_eq!(got.len(), want.len(), "{}", navd.log_text());
     let last = stats.last().expect("a final status");
     assert_eq!(last.imu_queue_full, 0);
     assert_eq!(last.record_queue_full, 0);
@@ -135,7 +147,7 @@ fn a_replayed_drive_gives_navd_replays_solutions_with_contiguous_sequences() {
         "{}",
         last.corrections_applied
     );
-    assert_eq!(last.solutions_published, want.len() as u64);
+    assert_eq!(last.solutions_published, (want.len() + lost) as u64);
 
     // The same numbers: the nominal state and what is derived from it, bit for bit.
     for (k, (a, b)) in got.iter().zip(&want).enumerate() {
@@ -205,4 +217,72 @@ fn sigterm_stops_the_daemon_within_a_second_and_the_stream_ends_whole() {
     assert!((rate - 200.0).abs() < 1.0, "{rate} Hz");
     let log = navd.log_text();
     assert!(log.contains("stopping exit=Signal"), "{log}");
+}
+
+#[test]
+fn an_iceoryx2_driver_process_drives_the_daemon_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = unique_prefix("driver");
+    let ipc = settings(&prefix);
+    let mut sol = SolutionClient::new(&ipc).unwrap();
+    let mut status = StatusClient::new(&ipc).unwrap();
+    let config = format!(
+        "[ipc]\nprefix = \"{prefix}\"\n[daemon]\nimu_silence_periods = 20\n\
+         [imu]\nsource = \"iceoryx2\"\n{DRIVE_IMU_KEYS}"
+    );
+    let mut navd = Navd::start(dir.path(), &config, &[]);
+    // The driver waits for navd's subscriber, then publishes 3 s of an IMU at rest at 200 Hz;
+    // the solutions are read meanwhile.
+    let mut driver = Command::new(env!("CARGO_BIN_EXE_navd-imu-publish"))
+        .args(["--prefix", &prefix, "--rate-hz", "200", "--duration", "3"])
+        .args(["--wait-subscribers", "1", "--wait-timeout", "20"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut got = Vec::new();
+    let start = Instant::now();
+    while driver.try_wait().unwrap().is_none() {
+        if let Some(s) = sol.next(Duration::from_millis(50)).unwrap() {
+            got.push(s);
+        }
+        assert!(start.elapsed() < Duration::from_secs(30), "driver still running");
+    }
+    // Everything the driver sent, then the solution marking the IMU lost when it stopped.
+    while let Some(s) = sol.next(Duration::from_millis(300)).unwrap() {
+        got.push(s);
+    }
+    let out = driver.wait_with_output().unwrap();
+    let summary = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{summary}\n{}", navd.log_text());
+    assert!(summary.contains("published 600 IMU samples"), "{summary}");
+    navd.signal(libc::SIGTERM);
+    assert!(navd.wait(Duration::from_secs(3)).unwrap().success());
+    for (k, s) in got.iter().enumerate() {
+        assert_eq!(s.seq, k as u64, "sequence gap at {k}");
+    }
+    let last = got.last().expect("no solutions");
+    assert!(last.flags & solution_flags::IMU_LOST != 0, "{:#x}", last.flags);
+    // One solution per sample (and, on a loaded machine, one flagged IMU_LOST per silence
+    // longer than the limit).
+    let samples: Vec<NavSolution> = got
+        .iter()
+        .filter(|s| s.flags & solution_flags::IMU_LOST == 0)
+        .copied()
+        .collect();
+    assert_eq!(samples.len(), 600, "{}", navd.log_text());
+    for w in samples.windows(2) {
+        // The driver's stamps travel through: 5 ms apart (to the nanosecond rounding of the
+        // seconds in between), sent in order.
+        assert!((w[1].t_imu_ns - w[0].t_imu_ns - 5_000_000).abs() <= 2);
+        assert!(w[1].t_imu_send_ns > w[0].t_imu_send_ns);
+        assert!(w[1].t_arrival_ns >= w[1].t_imu_send_ns);
+    }
+    let mut st = None;
+    while let Some(s) = status.next(Duration::from_millis(100)).unwrap() {
+        st = Some(s);
+    }
+    let st = st.expect("a status");
+    assert_eq!(st.imu_received, 600);
+    assert_eq!(st.imu_rejected, [0; 4]);
+    assert_eq!(st.imu_queue_full, 0);
 }

@@ -4,9 +4,12 @@
 //! sends, value for value, opening the services with the same settings whichever side
 //! creates them.
 //!
+//! And against the real `navd` (its built-in simulator): the solutions of a running daemon.
+//!
 //! Skipped, with a message, when `python3` or its `iceoryx2` package is missing (`.ci/run`
 //! installs the pinned version).
 
+mod daemon_common;
 mod ipc_common;
 
 use std::path::PathBuf;
@@ -254,5 +257,40 @@ fn sigint_and_sigterm_end_the_client_with_everything_received() {
         let got = parse_solutions(&String::from_utf8(out.stdout).unwrap(), "stdout").unwrap();
         assert_eq!(got.len(), 5);
         assert!(got.iter().zip(0..).all(|(g, k)| same_bits(g, &solution(k))));
+    }
+}
+
+#[test]
+fn the_client_receives_a_running_navds_solutions() {
+    if !python_ready("the_client_receives_a_running_navds_solutions") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = daemon_common::unique_prefix("py-navd");
+    let config = format!("[ipc]\nprefix = \"{prefix}\"\n[daemon]\nimu_silence_periods = 20\n");
+    let navd = daemon_common::Navd::start(dir.path(), &config, &[]);
+    let n = 100;
+    let mut cmd = python();
+    cmd.args(["--prefix", &prefix, "--csv", "--timeout", "20"])
+        .args(["--count", &n.to_string()]);
+    let out = finish(Guard::new(cmd.spawn().unwrap()), Duration::from_secs(40));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}\nnavd:\n{}", navd.log_text());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let got = parse_solutions(&text, "navd_client.py stdout").unwrap();
+    assert_eq!(got.len(), n, "{stderr}");
+    // Consecutive solutions of the 200 Hz simulator, at the scenario's start (drive15:
+    // 30.5 N, 114.3 E, 25 m), stamped by navd as they went out.
+    for w in got.windows(2) {
+        assert_eq!(w[1].seq, w[0].seq + 1);
+        let dt = (w[1].t_imu_ns - w[0].t_imu_ns) as f64 * 1e-9;
+        assert!((dt - 0.005).abs() < 1e-6, "{dt}");
+        assert!(w[1].t_publish_ns >= w[1].t_arrival_ns);
+    }
+    for g in &got {
+        assert_eq!(g.layout_version, navd::ipc::abi::LAYOUT_VERSION);
+        assert!((g.lat_rad.to_degrees() - 30.5).abs() < 1e-3, "{}", g.lat_rad);
+        assert!((g.lon_rad.to_degrees() - 114.3).abs() < 1e-3, "{}", g.lon_rad);
+        assert!((g.h_m - 25.0).abs() < 50.0, "{}", g.h_m);
     }
 }
