@@ -1,6 +1,7 @@
 //! Scalar aiding files (`navd-replay --aid`): altitude and heading CSV.
 
-use navd::formats::aiding::read_aids;
+use navd::formats::ReadError;
+use navd::formats::aiding::{read_aids, read_aids_from};
 use navd::measurements::Aid;
 
 fn file(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
@@ -55,4 +56,16 @@ fn bad_files_name_the_line_and_the_reason() {
         let e = read_aids(&p).unwrap_err().to_string();
         assert!(e.contains(want), "{text:?}: {e}");
     }
+}
+
+#[test]
+fn a_reader_reads_as_the_file_does_and_refuses_bytes_that_are_not_utf8() {
+    let text = "t_s,h_m,sigma_m\n10.0,25.5,0.3\n11.0,25.7,0.3\n";
+    let (_d, p) = file(text);
+    let from_file = read_aids(&p).unwrap();
+    let from_reader = read_aids_from(text.as_bytes(), "mem").unwrap();
+    assert_eq!(from_file, from_reader);
+    let e = read_aids_from(&b"t_s,h_m,sigma_m\n1.0,\xff,0.3\n"[..], "mem.csv").unwrap_err();
+    assert!(matches!(e, ReadError::Io { .. }), "{e:?}");
+    assert!(e.to_string().contains("mem.csv"), "{e}");
 }

@@ -6,6 +6,7 @@
 //! Times in the IMU clock (s); the measurement is available at its time. Every row must give a
 //! valid measurement (finite, sigma positive) or reading stops with the file, line and reason.
 
+use std::io::Read;
 use std::path::Path;
 
 use super::error::{LineError, ReadError};
@@ -17,10 +18,24 @@ const HEADING: [&str; 3] = ["t_s", "yaw_deg", "sigma_deg"];
 /// Reads every measurement of an aiding file.
 pub fn read_aids(path: &Path) -> Result<Vec<Aid>, ReadError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ReadError::Io {
+    let f = std::fs::File::open(path).map_err(|source| ReadError::Io {
         file: file.clone(),
         source,
     })?;
+    read_aids_from(f, &file)
+}
+
+/// [`read_aids`] of an open input (`file` names it in errors). Text that is not UTF-8 is an
+/// I/O error ([`ReadError::Io`]).
+pub fn read_aids_from(mut input: impl Read, file: &str) -> Result<Vec<Aid>, ReadError> {
+    let file = file.to_owned();
+    let mut text = String::new();
+    input
+        .read_to_string(&mut text)
+        .map_err(|source| ReadError::Io {
+            file: file.clone(),
+            source,
+        })?;
     let line_err = |line: u64, reason: LineError| ReadError::Line {
         file: file.clone(),
         line,

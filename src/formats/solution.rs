@@ -6,7 +6,7 @@
 //! shortest decimal that reads back to the same `f64` (`NaN`, `inf`), so two files can be
 //! compared number for number. Units are those of the ABI (radians, SI), in the column names.
 
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::Path;
 
 use super::error::{LineError, ReadError, WriteError};
@@ -167,10 +167,27 @@ impl<W: Write> SolutionWriter<W> {
 pub fn read_solutions(path: impl AsRef<Path>) -> Result<Vec<NavSolution>, ReadError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ReadError::Io {
+    let f = std::fs::File::open(path).map_err(|source| ReadError::Io {
         file: file.clone(),
         source,
     })?;
+    read_solutions_from(f, &file)
+}
+
+/// [`read_solutions`] of an open input (`file` names it in errors). Text that is not UTF-8 is
+/// an I/O error ([`ReadError::Io`]).
+pub fn read_solutions_from(
+    mut input: impl Read,
+    file: &str,
+) -> Result<Vec<NavSolution>, ReadError> {
+    let file = file.to_owned();
+    let mut text = String::new();
+    input
+        .read_to_string(&mut text)
+        .map_err(|source| ReadError::Io {
+            file: file.clone(),
+            source,
+        })?;
     let mut lines = text.lines().enumerate();
     let header = SOLUTION_COLUMNS.join(",");
     match lines.next() {
@@ -334,5 +351,30 @@ mod tests {
             )
         );
         assert_eq!((b.gps_week, b.rejected_measurements), (-1, 12));
+    }
+
+    #[test]
+    fn a_reader_reads_as_the_file_does_and_refuses_bytes_that_are_not_utf8() {
+        let mut text = SOLUTION_COLUMNS.join(",").into_bytes();
+        text.push(b'\n');
+        let row: Vec<String> = (0..SOLUTION_COLUMNS.len()).map(|k| k.to_string()).collect();
+        text.extend_from_slice(row.join(",").as_bytes());
+        text.push(b'\n');
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.csv");
+        std::fs::write(&p, &text).unwrap();
+        let a = read_solutions(&p).unwrap();
+        let b = read_solutions_from(&text[..], "mem").unwrap();
+        assert_eq!((a.len(), b.len()), (1, 1));
+        // Column k holds k: the 46 columns land in the fields in file order.
+        assert_eq!(
+            (b[0].seq, b[0].gps_week, b[0].rejected_imu_samples),
+            (0, 7, 45)
+        );
+        assert_eq!((b[0].gps_tow_s, b[0].coasting_s), (8.0, 43.0));
+        let n = text.len();
+        text[n - 2] = 0xff;
+        let e = read_solutions_from(&text[..], "mem.csv").unwrap_err();
+        assert!(matches!(e, ReadError::Io { .. }), "{e:?}");
     }
 }
