@@ -36,6 +36,10 @@ use crate::mech::NavState;
 use align::Phase;
 use kf::KfState;
 
+/// Most records [`Aiding::new`] reserves room for (the configuration checks keep the window
+/// below this; see [`crate::config::aiding::MAX_WINDOW_RECORDS`]).
+const MAX_RESERVED_RECORDS: usize = 1 << 22;
+
 /// Accepted and rejected counts of one measurement type, with the running NIS sum.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct UpdateCounts {
@@ -209,16 +213,19 @@ impl<const N: usize> Aiding<N> {
     /// A filter with `cfg`; `keep_epochs` makes it produce [`FilteredEpoch`]s (replay).
     pub fn new(cfg: AidingConfig, keep_epochs: bool) -> Self {
         let rate = 1.0 / cfg.imu_dt;
-        let keep_back = (0.5 * cfg.zupt.window_s * rate).ceil() as usize + 2;
-        let capacity =
-            ((cfg.horizon_s + cfg.apply_delay_s + 1.0) * rate).ceil() as usize + keep_back;
+        // Saturating: a window too long to count (not accepted by the configuration checks)
+        // makes a ring that never drops, not an overflow.
+        let keep_back = ((0.5 * cfg.zupt.window_s * rate).ceil() as usize).saturating_add(2);
+        let capacity = (((cfg.horizon_s + cfg.apply_delay_s + 1.0) * rate).ceil() as usize)
+            .saturating_add(keep_back);
         let model = ErrorModel::new(cfg.imu);
         Self {
             cfg,
             model,
             prop: CovPropagator::for_model(&model),
             carry: CovPropagator::for_model(&model),
-            ring: VecDeque::with_capacity(capacity),
+            // Reserved up front up to what the configuration checks allow; beyond, it grows.
+            ring: VecDeque::with_capacity(capacity.min(MAX_RESERVED_RECORDS)),
             processed: 0,
             keep_back,
             capacity,
