@@ -742,3 +742,31 @@ proptest! {
         }
     }
 }
+
+/// Regression (the replay_config fuzz target's `horizon_s = 1e300`): a window too long to count
+/// made `Aiding::new` overflow its record count (a panic with overflow checks, a ring of a few
+/// dozen records without: unprocessed records dropped). The configuration checks refuse such
+/// windows now; a filter built from such a configuration directly must still keep them.
+#[test]
+fn a_filter_window_too_long_to_count_does_not_panic() {
+    for (horizon, delay) in [(1e300, 0.02), (0.5, 1e300), (f64::MAX, f64::MAX)] {
+        let mut cfg = config(true);
+        cfg.horizon_s = horizon;
+        cfg.apply_delay_s = delay;
+        let mut nav = AidedNavigator::new(cfg, 15, NominalConfig::default(), true);
+        let s0 = start();
+        let (w, f) = stationary_rates(&s0.pos, &s0.q_b_n);
+        for k in 1..=300 {
+            let t = k as f64 * DT;
+            nav.step(&navd::imu::ImuIncrement {
+                t,
+                dt: DT,
+                dtheta_b: w * DT,
+                dv_b: f * DT,
+            });
+        }
+        nav.finish();
+        // The ring never dropped a record it had not processed.
+        assert_eq!(nav.stats().records_dropped, 0);
+    }
+}

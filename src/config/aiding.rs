@@ -15,15 +15,24 @@ use crate::imu::{ImuErrorSpec, ImuLimits};
 use crate::mech::NavState;
 use crate::units::{STANDARD_GRAVITY, deg_per_h_to_rad_per_s, deg_to_rad};
 
+/// Longest accepted `filter.horizon_s` (s).
+pub const MAX_HORIZON_S: f64 = 10.0;
+/// Longest accepted `filter.apply_delay_s` (s).
+pub const MAX_APPLY_DELAY_S: f64 = 1.0;
+/// Most IMU records the filter may keep, `(horizon_s + apply_delay_s + 1 s) * imu.rate_hz`
+/// (its record window, a few hundred bytes per record).
+pub const MAX_WINDOW_RECORDS: f64 = 1_048_576.0;
+
 /// `[filter]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilterSection {
     /// 15 (biases) or 21 (biases and scale factors) error states.
     pub states: Option<usize>,
-    /// Delayed-fusion horizon (s).
+    /// Delayed-fusion horizon (s), in (0, [`MAX_HORIZON_S`]].
     pub horizon_s: Option<f64>,
-    /// Corrections take effect this long after the newest IMU epoch (s).
+    /// Corrections take effect this long after the newest IMU epoch (s), in
+    /// [0, [`MAX_APPLY_DELAY_S`]].
     pub apply_delay_s: Option<f64>,
     /// Covariance propagated every this many IMU epochs.
     pub covariance_decimation: Option<usize>,
@@ -277,6 +286,28 @@ impl AidingSections<'_> {
         }
         positive(c.horizon_s, "filter.horizon_s", &invalid)?;
         non_negative(c.apply_delay_s, "filter.apply_delay_s", &invalid)?;
+        // The filter keeps every record of its window in memory: bound it.
+        if c.horizon_s > MAX_HORIZON_S {
+            return Err(invalid(
+                "filter.horizon_s",
+                c.horizon_s,
+                "must be at most 10 s",
+            ));
+        }
+        if c.apply_delay_s > MAX_APPLY_DELAY_S {
+            return Err(invalid(
+                "filter.apply_delay_s",
+                c.apply_delay_s,
+                "must be at most 1 s",
+            ));
+        }
+        if (c.horizon_s + c.apply_delay_s + 1.0) * rate > MAX_WINDOW_RECORDS {
+            return Err(invalid(
+                "filter.horizon_s",
+                c.horizon_s,
+                "(horizon_s + apply_delay_s + 1 s) * imu.rate_hz exceeds the 1048576 records the filter may keep",
+            ));
+        }
         if c.cov_decimation == 0 || c.cov_decimation > 100 {
             return Err(invalid(
                 "filter.covariance_decimation",

@@ -337,4 +337,45 @@ mod tests {
             .to_string();
         assert!(e.contains("init.h_m"), "{e}");
     }
+
+    /// `config/replay_aided.toml` with one line replaced.
+    fn aided_with(key_line: &str, new_line: &str) -> String {
+        let text = include_str!("../../config/replay_aided.toml");
+        let old = text
+            .lines()
+            .find(|l| l.starts_with(key_line))
+            .expect("the key is in the example");
+        text.replace(old, new_line)
+    }
+
+    #[test]
+    fn filter_windows_beyond_the_bounds_are_rejected() {
+        // Found by the replay_config fuzz target's inputs: each made `Aiding::new` overflow
+        // its record count or allocate gigabytes.
+        for (line, key) in [
+            ("horizon_s = 1e300", "filter.horizon_s"),
+            ("horizon_s = 1e5", "filter.horizon_s"),
+            ("horizon_s = 10.5", "filter.horizon_s"),
+            ("apply_delay_s = 1e300", "filter.apply_delay_s"),
+            ("apply_delay_s = 1.5", "filter.apply_delay_s"),
+        ] {
+            let k = line.split(' ').next().unwrap();
+            let e = ReplayConfig::parse(&aided_with(k, line), "w.toml")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(key) && e.contains("w.toml"), "{line}: {e}");
+        }
+        // 10 s + 1 s + 1 s at 100 kHz is 1.2 million records: too many; at 50 kHz it fits.
+        let text = aided_with("horizon_s", "horizon_s = 10.0")
+            .replace("apply_delay_s = 0.02", "apply_delay_s = 1.0");
+        let fast = text.replace("rate_hz = 200.0", "rate_hz = 100000.0");
+        let e = ReplayConfig::parse(&fast, "w.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1048576 records"), "{e}");
+        let ok = text.replace("rate_hz = 200.0", "rate_hz = 50000.0");
+        let c = ReplayConfig::parse(&ok, "w.toml").unwrap();
+        let b = c.aiding("w.toml").unwrap().unwrap();
+        assert_eq!((b.cfg.horizon_s, b.cfg.apply_delay_s), (10.0, 1.0));
+    }
 }
