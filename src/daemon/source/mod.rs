@@ -25,6 +25,10 @@ use std::time::Duration;
 use crate::imu::ImuSample;
 use crate::measurements::Aid;
 
+/// Largest capacity (measurements) of the channel between a source's own thread and the
+/// aiding thread; the channel allocates its slots up front, so a configured capacity is bounded.
+pub const MAX_QUEUE_CAPACITY: usize = 65_536;
+
 /// GPS time of a measurement, when the source knows it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GpsTime {

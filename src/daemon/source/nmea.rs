@@ -40,7 +40,7 @@ use crossbeam_channel::{Receiver, TryRecvError, bounded};
 use serde::Deserialize;
 
 use self::reader::{Context, LiveFix, Shared};
-use super::{AidSource, GpsTime, SourceError};
+use super::{AidSource, GpsTime, MAX_QUEUE_CAPACITY, SourceError};
 use crate::formats::gnss::nmea::stream::NmeaStream;
 use crate::formats::gnss::{DEFAULT_LEAP_SECONDS, NaiveDate};
 use crate::formats::{GnssReadOptions, NmeaOptions};
@@ -144,7 +144,8 @@ pub struct NmeaSourceConfig {
     /// Quiet time after which an open epoch is complete (ms). Default 150.
     #[serde(default = "default_gap")]
     pub epoch_gap_ms: u64,
-    /// Capacity of the channel from the reader thread (fixes). Default 16.
+    /// Capacity of the channel from the reader thread (fixes), at most
+    /// [`MAX_QUEUE_CAPACITY`] (0 counts as 1). Default 16.
     #[serde(default = "default_queue")]
     pub queue_capacity: usize,
     /// GPS minus UTC (s), for the GPS time beside each fix. Default 18.
@@ -180,6 +181,34 @@ impl NmeaSourceConfig {
     /// The source (call in the aiding thread): opens the input and starts the reader thread.
     pub fn build(&self) -> Result<Box<dyn AidSource>, SourceError> {
         Ok(Box::new(NmeaSource::new(self)?))
+    }
+
+    /// Checks every value without opening the input (what [`NmeaSource::new`] checks first)
+    /// and returns the parser's options; the error names the bad key.
+    pub fn check(&self) -> Result<GnssReadOptions, String> {
+        self.checked().map(|(_, opts)| opts)
+    }
+
+    fn checked(&self) -> Result<(libc::speed_t, GnssReadOptions), String> {
+        let speed = device::speed_of(self.baud)
+            .ok_or_else(|| format!("baud {} is not a standard rate", self.baud))?;
+        if !(self.latency_s.is_finite() && self.latency_s >= 0.0) {
+            return Err("latency_s must be >= 0".into());
+        }
+        if self.queue_capacity > MAX_QUEUE_CAPACITY {
+            return Err(format!(
+                "queue_capacity {} exceeds {MAX_QUEUE_CAPACITY}",
+                self.queue_capacity
+            ));
+        }
+        let opts = GnssReadOptions {
+            leap_seconds: self.leap_seconds,
+            default_sigma_pos_n_m: self.default_sigma_pos_n_m,
+            default_sigma_v_n_mps: self.default_sigma_v_n_mps,
+            nmea: self.nmea.options()?,
+            ..GnssReadOptions::default()
+        };
+        Ok((speed, opts))
     }
 }
 
@@ -224,18 +253,7 @@ impl NmeaSource {
     /// Opens the input of `cfg` and starts its reader thread.
     pub fn new(cfg: &NmeaSourceConfig) -> Result<Self, SourceError> {
         let name = format!("gnss nmea {}", cfg.device.display());
-        let speed = device::speed_of(cfg.baud)
-            .ok_or_else(|| io_err(&name, format!("baud {} is not a standard rate", cfg.baud)))?;
-        if !(cfg.latency_s.is_finite() && cfg.latency_s >= 0.0) {
-            return Err(io_err(&name, "latency_s must be >= 0".into()));
-        }
-        let opts = GnssReadOptions {
-            leap_seconds: cfg.leap_seconds,
-            default_sigma_pos_n_m: cfg.default_sigma_pos_n_m,
-            default_sigma_v_n_mps: cfg.default_sigma_v_n_mps,
-            nmea: cfg.nmea.options().map_err(|m| io_err(&name, m))?,
-            ..GnssReadOptions::default()
-        };
+        let (speed, opts) = cfg.checked().map_err(|m| io_err(&name, m))?;
         let (input, kind) =
             device::open(&cfg.device, speed).map_err(|e| io_err(&name, format!("open: {e}")))?;
         let (tx, rx) = bounded(cfg.queue_capacity.max(1));
@@ -329,5 +347,38 @@ impl Drop for NmeaSource {
             // The thread polls with a short timeout; a blocked reopen sleep ends within 1 s.
             let _ = t.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_refuses_bad_values_without_opening_and_new_refuses_a_huge_queue() {
+        let c: NmeaSourceConfig = toml::from_str("device = \"/nonexistent\"").unwrap();
+        assert!(c.check().is_ok());
+        for (text, key) in [
+            ("baud = 12345", "baud"),
+            ("latency_s = -1.0", "latency_s"),
+            ("queue_capacity = 1000000000000000000", "queue_capacity"),
+        ] {
+            let c: NmeaSourceConfig =
+                toml::from_str(&format!("device = \"/nonexistent\"\n{text}")).unwrap();
+            let e = c.check().unwrap_err();
+            assert!(e.contains(key), "{text}: {e}");
+        }
+        // The source_configs fuzz input: with an input that opens, `bounded(10^18)` was a
+        // capacity-overflow panic; the source is now refused before the input is opened.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("log.nmea");
+        std::fs::write(&path, b"").unwrap();
+        let mut c = NmeaSourceConfig::new(&path);
+        c.queue_capacity = 1 << 60;
+        let Err(e) = NmeaSource::new(&c) else {
+            panic!("a huge queue was accepted");
+        };
+        let e = e.to_string();
+        assert!(e.contains("queue_capacity"), "{e}");
     }
 }

@@ -34,7 +34,7 @@ use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError, bounded};
 use serde::Deserialize;
 
 use super::pace::{DEFAULT_SPIN_WINDOW_US, Pacer};
-use super::{AidSource, GpsTime, ImuInput, ImuPoll, ImuSource, SourceError};
+use super::{AidSource, GpsTime, ImuInput, ImuPoll, ImuSource, MAX_QUEUE_CAPACITY, SourceError};
 use crate::daemon::clock::{monotonic_ns, ns_to_s, s_to_ns};
 use crate::gnss::GnssFix;
 use crate::imu::{ImuSample, SampleKind};
@@ -123,7 +123,8 @@ impl Default for SimImuConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimGnssConfig {
-    /// Capacity of the channel from the simulator (fixes). Default 64.
+    /// Capacity of the channel from the simulator (fixes), at most [`MAX_QUEUE_CAPACITY`].
+    /// Default 64.
     pub queue_capacity: usize,
 }
 
@@ -136,6 +137,18 @@ impl Default for SimGnssConfig {
 }
 
 impl SimGnssConfig {
+    /// Checks every value (the error names the bad key): `queue_capacity` at most
+    /// [`MAX_QUEUE_CAPACITY`] (a larger one would be clamped by [`SimGnssConfig::channel`]).
+    pub fn check(&self) -> Result<(), String> {
+        if self.queue_capacity > MAX_QUEUE_CAPACITY {
+            return Err(format!(
+                "queue_capacity {} exceeds {MAX_QUEUE_CAPACITY}",
+                self.queue_capacity
+            ));
+        }
+        Ok(())
+    }
+
     /// The channel connecting the two halves: the sender goes to the ingest thread (into
     /// [`SimImuConfig::build`]), the receiver to the aiding thread ([`SimGnssConfig::build`]).
     pub fn channel(&self) -> (SimGnssSender, SimGnssReceiver) {
@@ -162,9 +175,10 @@ pub struct SimGnssReceiver {
     dropped: Arc<AtomicU64>,
 }
 
-/// A bounded channel of `capacity` (at least 1) simulated fixes.
+/// A bounded channel of `capacity` simulated fixes, at least 1 and at most
+/// [`MAX_QUEUE_CAPACITY`] (the channel allocates its slots up front).
 pub fn sim_gnss_channel(capacity: usize) -> (SimGnssSender, SimGnssReceiver) {
-    let (tx, rx) = bounded(capacity.max(1));
+    let (tx, rx) = bounded(capacity.clamp(1, MAX_QUEUE_CAPACITY));
     let dropped = Arc::new(AtomicU64::new(0));
     (
         SimGnssSender {
@@ -599,5 +613,27 @@ mod tests {
         );
         assert!(toml::from_str::<SimImuConfig>("sped = 2").is_err());
         assert!(toml::from_str::<SimGnssConfig>("queue = 2").is_err());
+    }
+
+    #[test]
+    fn a_huge_gnss_queue_is_refused_by_the_check_and_clamped_by_the_channel() {
+        // The source_configs fuzz input: `bounded(10^18)` was a capacity-overflow panic.
+        let c: SimGnssConfig = toml::from_str("queue_capacity = 1000000000000000000").unwrap();
+        let e = c.check().unwrap_err();
+        assert!(e.contains("queue_capacity"), "{e}");
+        let (tx, rx) = c.channel();
+        let src = SimGnssSource::new(rx);
+        let fix = Aid::Altitude {
+            t: 0.0,
+            t_arrival: 0.0,
+            h_m: 0.0,
+            sigma_m: 1.0,
+        };
+        for _ in 0..=MAX_QUEUE_CAPACITY {
+            tx.send(fix);
+        }
+        // The channel holds exactly the largest capacity: the one fix beyond is dropped.
+        assert_eq!(src.dropped(), 1);
+        assert!(SimGnssConfig::default().check().is_ok());
     }
 }

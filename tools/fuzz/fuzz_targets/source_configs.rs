@@ -40,14 +40,9 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     if let Ok(c) = toml::from_str::<NmeaSourceConfig>(text) {
-        if let Ok(nmea) = c.nmea.options() {
-            read_with(&GnssReadOptions {
-                leap_seconds: c.leap_seconds,
-                default_sigma_pos_n_m: c.default_sigma_pos_n_m,
-                default_sigma_v_n_mps: c.default_sigma_v_n_mps,
-                nmea,
-                ..GnssReadOptions::default()
-            });
+        // What `NmeaSource::new` checks before it opens the device.
+        if let Ok(opts) = c.check() {
+            read_with(&opts);
         }
     }
     if let Ok(c) = toml::from_str::<ReplayAidConfig>(text) {
@@ -69,6 +64,7 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     if let Ok(c) = toml::from_str::<SimGnssConfig>(text) {
+        let _ = c.check();
         let (_tx, _rx) = c.channel();
     }
 });
