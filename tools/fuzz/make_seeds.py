@@ -2,13 +2,16 @@
 """Writes the seed corpora of the fuzz targets to tools/fuzz/corpus/<target>/seed-*.
 
 Seeds are a few rows of real files: the output of `navd-sim --scenario config/sim/drive15.toml`
-(pass its output directory), the example configurations under config/, and RTKLIB / NMEA text
-built here from the simulated fixes (with correct NMEA checksums). Every seed is small; the
-whole seed set stays under 50 KB.
+(pass its output directory) and of `navd-replay` on its first 200 s (`filtered.csv` with
+`config/replay_aided.toml`, `nav_kfgins.txt` with `--out-format kfgins`, written into the same
+directory), the example configurations under config/, RTKLIB / NMEA text built here from the
+simulated fixes (with correct NMEA checksums) and IPC messages packed as the `#[repr(C)]`
+layouts of src/ipc/abi.rs. Every seed is small; the whole seed set stays under 50 KB.
 
 Usage: tools/fuzz/make_seeds.py SIM_OUT_DIR   (run from the repository root)
 """
 import math
+import struct
 import pathlib
 import sys
 
@@ -141,6 +144,18 @@ def main():
     ipc = ["1", "5", "1", "5000000", "5000100", "5000900", "0", "2300", "3"] + row1[8:]
     put("solution_csv", "ipc-row", ",".join(ipc) + "\n")
 
+    put("nav_reader", "truth-csv", head(sim / "truth.csv", 4))
+    put("nav_reader", "kfgins-nav", head(sim / "nav_kfgins.txt", 3))
+    filt = head(sim / "filtered.csv", 1) + b"".join(open(sim / "filtered.csv", "rb").readlines()[2000:2003])
+    put("filtered_reader", "rows", filt)
+    imu_msg = bytearray()
+    imu_msg += struct.pack("<d", 0.002)
+    for k in range(3):
+        imu_msg += struct.pack("<IIQqqiId3d3d", 1, k % 2, 7 + k, 10_000_000 * (k + 1), 0, 2300, 0, 345600.0 + 0.01 * k,
+                               1e-4, -2e-4, 7e-5, 0.01, -0.02, -0.098)
+    gnss_msg = struct.pack("<IIQqqiId3d3d3d3dII", 1, 1, 3, 1_000_000_000, 0, 2300, 1, 345601.0, 0.5323, 1.99491, 25.0,
+                           1.5, 1.5, 3.0, 0.1, -0.2, 0.0, 0.05, 0.05, 0.1, 12, 0) + struct.pack("<d", 1.05)
+    put("ipc_messages", "imu-gnss", bytes(imu_msg) + gnss_msg)
     for f in ["replay.toml", "replay_aided.toml", "replay_comma2k19.toml"]:
         put("replay_config", f, toml_seed(ROOT / "config" / f))
     put("replay_config", "sim-replay.toml", (sim / "replay.toml").read_bytes())
