@@ -58,19 +58,19 @@ fuzz_target!(|data: &[u8]| {
             gyro: b.f3(),
             accel: b.f3(),
         };
-        if let Ok(input) = m.to_input(latency) {
-            if let Ok(Some(inc)) = builder.push(&input.sample) {
-                assert!(
-                    inc.dt > 0.0 && inc.dt.is_finite() && inc.t.is_finite(),
-                    "{inc:?}"
-                );
-                assert!(
-                    inc.dtheta_b
-                        .iter()
-                        .chain(inc.dv_b.iter())
-                        .all(|x| x.is_finite())
-                );
-            }
+        if let Ok(input) = m.to_input(latency)
+            && let Ok(Some(inc)) = builder.push(&input.sample)
+        {
+            assert!(
+                inc.dt > 0.0 && inc.dt.is_finite() && inc.t.is_finite(),
+                "{inc:?}"
+            );
+            assert!(
+                inc.dtheta_b
+                    .iter()
+                    .chain(inc.dv_b.iter())
+                    .all(|x| x.is_finite())
+            );
         }
     }
     let m = GnssFixMsg {
@@ -92,9 +92,9 @@ fuzz_target!(|data: &[u8]| {
         reserved0: b.u32(),
     };
     let arrival = b.f64();
-    if let Ok(fix) = m.to_fix(latency, arrival) {
-        if check(&fix).is_ok() {
-            assert!(Aid::Gnss(fix).is_valid(), "{fix:?}");
-        }
+    if let Ok(fix) = m.to_fix(latency, arrival)
+        && check(&fix).is_ok()
+    {
+        assert!(Aid::Gnss(fix).is_valid(), "{fix:?}");
     }
 });

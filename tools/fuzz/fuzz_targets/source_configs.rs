@@ -45,10 +45,10 @@ fuzz_target!(|data: &[u8]| {
             read_with(&opts);
         }
     }
-    if let Ok(c) = toml::from_str::<ReplayAidConfig>(text) {
-        if let Ok(opts) = c.read_options() {
-            read_with(&opts);
-        }
+    if let Ok(c) = toml::from_str::<ReplayAidConfig>(text)
+        && let Ok(opts) = c.read_options()
+    {
+        read_with(&opts);
     }
     // Opens its file first: only the table is read here.
     let _ = toml::from_str::<ReplayImuConfig>(text);
