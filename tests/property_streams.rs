@@ -6,12 +6,12 @@
 //!   or the covariance non-finite; the covariance stays symmetric with a non-negative diagonal;
 //! - garbage that the input checks reject (the increment builder for IMU samples, the filter's
 //!   validity check for measurements) leaves no trace: a valid stream with garbage mixed in
-//!   gives bit for bit the filtered epochs of the valid stream alone, and the rejection
-//!   counters count exactly the garbage that was mixed in;
+//!   gives bit for bit the filtered epochs of the valid stream alone (but for the status's count
+//!   of rejected measurements), and the rejection counters count exactly the garbage mixed in;
 //! - the daemon's ingest loop, driven in this thread by a source that replays a vector, queues
 //!   exactly the increments of the valid samples (in closed form: an increment sample is its
-//!   own increment over the interval since the previous accepted time) and counts each
-//!   rejected sample under its reason.
+//!   own increment over the interval since the previous accepted time, or since the end of a
+//!   rejected increment's interval) and counts each rejected sample under its reason.
 
 mod common;
 
@@ -726,8 +726,8 @@ proptest! {
         ingest::run(source, Arc::clone(&shared), wake, params).unwrap();
         let c = &shared.ingest;
         prop_assert_eq!(c.received.get(), n_inputs);
-        let got: Vec<[u64; 4]> = vec![[c.rejected[0].get(), c.rejected[1].get(), c.rejected[2].get(), c.rejected[3].get()]];
-        prop_assert_eq!(got[0], counts);
+        let got = [c.rejected[0].get(), c.rejected[1].get(), c.rejected[2].get(), c.rejected[3].get()];
+        prop_assert_eq!(got, counts);
         prop_assert_eq!(c.seq_gaps.get(), gaps);
         prop_assert_eq!(c.queue_full.get(), 0);
         let mut queued = Vec::new();
