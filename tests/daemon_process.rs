@@ -245,7 +245,10 @@ fn an_iceoryx2_driver_process_drives_the_daemon_end_to_end() {
         if let Some(s) = sol.next(Duration::from_millis(50)).unwrap() {
             got.push(s);
         }
-        assert!(start.elapsed() < Duration::from_secs(30), "driver still running");
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "driver still running"
+        );
     }
     // Everything the driver sent, then the solution marking the IMU lost when it stopped.
     while let Some(s) = sol.next(Duration::from_millis(300)).unwrap() {
@@ -261,7 +264,11 @@ fn an_iceoryx2_driver_process_drives_the_daemon_end_to_end() {
         assert_eq!(s.seq, k as u64, "sequence gap at {k}");
     }
     let last = got.last().expect("no solutions");
-    assert!(last.flags & solution_flags::IMU_LOST != 0, "{:#x}", last.flags);
+    assert!(
+        last.flags & solution_flags::IMU_LOST != 0,
+        "{:#x}",
+        last.flags
+    );
     // One solution per sample (and, on a loaded machine, one flagged IMU_LOST per silence
     // longer than the limit).
     let samples: Vec<NavSolution> = got

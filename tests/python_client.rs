@@ -289,8 +289,16 @@ fn the_client_receives_a_running_navds_solutions() {
     }
     for g in &got {
         assert_eq!(g.layout_version, navd::ipc::abi::LAYOUT_VERSION);
-        assert!((g.lat_rad.to_degrees() - 30.5).abs() < 1e-3, "{}", g.lat_rad);
-        assert!((g.lon_rad.to_degrees() - 114.3).abs() < 1e-3, "{}", g.lon_rad);
+        assert!(
+            (g.lat_rad.to_degrees() - 30.5).abs() < 1e-3,
+            "{}",
+            g.lat_rad
+        );
+        assert!(
+            (g.lon_rad.to_degrees() - 114.3).abs() < 1e-3,
+            "{}",
+            g.lon_rad
+        );
         assert!((g.h_m - 25.0).abs() < 50.0, "{}", g.h_m);
     }
 }
