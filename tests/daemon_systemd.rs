@@ -7,10 +7,9 @@
 mod daemon_common;
 
 use std::os::unix::net::UnixDatagram;
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use daemon_common::{DRIVE_IMU_KEYS, Navd, settings, unique_prefix};
+use daemon_common::{DRIVE_IMU_KEYS, Navd, listen, settings, states, unique_prefix};
 use nalgebra::UnitQuaternion;
 use navd::daemon::clock::monotonic_ns;
 use navd::daemon::source::GpsTime;
@@ -21,38 +20,6 @@ use navd::ipc::abi::{ImuSampleMsg, health_flags, solution_flags};
 use navd::ipc::{ImuPublisher, NavdNode, SolutionClient, StatusClient};
 
 const RATE_HZ: f64 = 200.0;
-
-/// Notifications received, with their arrival.
-type Log = Arc<Mutex<Vec<(Instant, String)>>>;
-
-fn listen(sock: UnixDatagram) -> Log {
-    let log: Log = Arc::default();
-    let l = log.clone();
-    sock.set_read_timeout(Some(Duration::from_millis(100)))
-        .unwrap();
-    std::thread::spawn(move || {
-        let mut buf = [0u8; 4096];
-        loop {
-            match sock.recv(&mut buf) {
-                Ok(n) => {
-                    let text = String::from_utf8_lossy(&buf[..n]).into_owned();
-                    let now = Instant::now();
-                    let mut g = l.lock().unwrap();
-                    for line in text.lines() {
-                        g.push((now, line.to_owned()));
-                    }
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
-                Err(_) => return,
-            }
-            if Arc::strong_count(&l) == 1 {
-                return;
-            }
-        }
-    });
-    log
-}
 
 /// Publishes an IMU at rest at 200 Hz for `duration`, stamped on CLOCK_MONOTONIC; returns
 /// the time of the last sample (ns).
@@ -80,10 +47,6 @@ fn publish_at_rest(publisher: &ImuPublisher, seq: &mut u64, duration: Duration) 
         }
     }
     last
-}
-
-fn states(log: &Log) -> Vec<(Instant, String)> {
-    log.lock().unwrap().clone()
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! Fault injection with real processes around a running navd (its built-in simulator at
-//! 200 Hz): consumers (`navd-echo --csv`) killed or stopped never hold navd or the other
-//! consumers up, and navd killed with SIGKILL and started again is found by the consumers
-//! that kept running, after it cleaned up what the dead process left.
+//! 200 Hz, or an iceoryx2 IMU driver): consumers (`navd-echo --csv`) killed or stopped never
+//! hold navd or the other consumers up; navd killed with SIGKILL and started again is found by
+//! the consumers that kept running, after it cleaned up what the dead process left; an IMU
+//! driver killed with SIGKILL is reported lost within three periods (solutions, status,
+//! systemd's watchdog) and navd recovers by itself when a driver returns.
 
 mod daemon_common;
 
@@ -87,7 +89,9 @@ fn killed_and_stalled_consumers_never_hold_navd_or_the_others_up() {
     let steady = finish(steady, d, "steady.csv");
     let stalled = finish(stalled, d, "stalled.csv");
     navd.signal(libc::SIGTERM);
-    let exit = navd.wait(Duration::from_secs(3)).expect("navd still running");
+    let exit = navd
+        .wait(Duration::from_secs(3))
+        .expect("navd still running");
     assert!(exit.success(), "{exit:?}\n{}", navd.log_text());
 
     // The steady consumer saw every solution, at the IMU rate, across both faults.
@@ -99,7 +103,10 @@ fn killed_and_stalled_consumers_never_hold_navd_or_the_others_up() {
     // The stalled one lost what did not fit its buffer, and resumed with the newest.
     assert!(gaps(&stalled) >= 1, "the stalled consumer lost nothing?");
     let last = stalled.last().unwrap().seq;
-    assert!(last + 150 > steady.last().unwrap().seq, "the stalled consumer did not resume");
+    assert!(
+        last + 150 > steady.last().unwrap().seq,
+        "the stalled consumer did not resume"
+    );
 }
 
 #[test]
@@ -119,7 +126,9 @@ fn navd_killed_and_restarted_is_found_again_by_running_consumers() {
     let mut second = Navd::start(&d2, &config(&prefix), &[]);
     let start = Instant::now();
     loop {
-        let rows = read_solutions(d.join("consumer.csv")).map(|s| s.len()).unwrap_or(0);
+        let rows = read_solutions(d.join("consumer.csv"))
+            .map(|s| s.len())
+            .unwrap_or(0);
         if rows >= before + 200 {
             break;
         }
@@ -144,4 +153,121 @@ fn navd_killed_and_restarted_is_found_again_by_running_consumers() {
     assert_eq!(got[restart + 1].seq, 0, "the new daemon's first solution");
     assert_eq!(gaps(&got[..=restart]), 0);
     assert_eq!(gaps(&got[restart + 1..]), 0);
+}
+
+#[test]
+fn a_killed_imu_driver_is_reported_lost_and_navd_recovers_when_it_returns() {
+    use navd::ipc::abi::{health_flags, solution_flags};
+    use navd::ipc::{SolutionClient, StatusClient};
+    use std::os::unix::net::UnixDatagram;
+
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let prefix = unique_prefix("driver-kill");
+    let ipc = daemon_common::settings(&prefix);
+    let sock_path = d.join("notify.sock");
+    let notes = daemon_common::listen(UnixDatagram::bind(&sock_path).unwrap());
+    let mut sol = SolutionClient::new(&ipc).unwrap();
+    let mut status = StatusClient::new(&ipc).unwrap();
+    let config = format!(
+        "[ipc]\nprefix = \"{prefix}\"\n[daemon]\nstatus_period_s = 0.2\n\
+         [imu]\nsource = \"iceoryx2\"\n{}",
+        daemon_common::DRIVE_IMU_KEYS
+    );
+    let mut navd = Navd::start(
+        d,
+        &config,
+        &[
+            ("NOTIFY_SOCKET", sock_path.to_str().unwrap()),
+            ("WATCHDOG_USEC", "200000"),
+        ],
+    );
+    let driver = || {
+        Command::new(env!("CARGO_BIN_EXE_navd-imu-publish"))
+            .args(["--prefix", &prefix, "--rate-hz", "200", "--duration", "60"])
+            .args(["--wait-subscribers", "1"])
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    // Reads solutions and status for `dur`; returns (solutions, any status with IMU_LOST).
+    let mut read_for = |dur: Duration| {
+        let end = Instant::now() + dur;
+        let mut got = Vec::new();
+        let mut lost_status = false;
+        while Instant::now() < end {
+            if let Some(s) = sol.next(Duration::from_millis(10)).unwrap() {
+                got.push(s);
+            }
+            while let Some(s) = status.next(Duration::ZERO).unwrap() {
+                lost_status |= s.health & health_flags::IMU_LOST != 0;
+            }
+        }
+        (got, lost_status)
+    };
+    let mut first = driver();
+    let (running, _) = read_for(Duration::from_secs(2));
+    assert!(
+        running.len() > 200,
+        "{}\n{}",
+        running.len(),
+        navd.log_text()
+    );
+    let killed_at = Instant::now();
+    first.kill().unwrap(); // SIGKILL
+    first.wait().unwrap();
+    let (silent, lost_status) = read_for(Duration::from_secs(1));
+    let t_back = Instant::now();
+    let mut second = driver();
+    let (back, _) = read_for(Duration::from_secs(2));
+    second.kill().unwrap();
+    second.wait().unwrap();
+    navd.signal(libc::SIGTERM);
+    assert!(navd.wait(Duration::from_secs(3)).unwrap().success());
+
+    // Lost within three periods (15 ms) of the last sample, plus waking on a shared machine.
+    let last_sample = running
+        .iter()
+        .chain(&silent)
+        .filter(|s| s.flags & solution_flags::IMU_LOST == 0)
+        .map(|s| s.t_arrival_ns)
+        .max()
+        .unwrap();
+    let lost = silent
+        .iter()
+        .chain(&running)
+        .find(|s| s.flags & solution_flags::IMU_LOST != 0 && s.t_publish_ns > last_sample)
+        .expect("no solution flagged IMU_LOST after the driver died");
+    assert!(lost.flags & solution_flags::INVALID != 0);
+    let delay_ms = (lost.t_publish_ns - last_sample) as f64 * 1e-6;
+    assert!((15.0..25.0).contains(&delay_ms), "lost after {delay_ms} ms");
+    assert!(lost_status, "no status with IMU_LOST");
+    // Recovered by itself: valid solutions from the new driver, in sequence.
+    let fresh: Vec<_> = back
+        .iter()
+        .filter(|s| s.flags & solution_flags::IMU_LOST == 0)
+        .collect();
+    assert!(
+        fresh.len() > 200,
+        "{} solutions after the driver returned",
+        fresh.len()
+    );
+    let all: Vec<_> = running.iter().chain(&silent).chain(&back).collect();
+    assert!(
+        all.windows(2).all(|w| w[1].seq == w[0].seq + 1),
+        "a gap in seq"
+    );
+    // The watchdog: fed before, not while the IMU was lost, fed again after.
+    let wd: Vec<Instant> = daemon_common::states(&notes)
+        .into_iter()
+        .filter(|(_, s)| s == "WATCHDOG=1")
+        .map(|(t, _)| t)
+        .collect();
+    assert!(wd.iter().any(|t| *t < killed_at));
+    let quiet_from = killed_at + Duration::from_millis(150);
+    assert!(
+        !wd.iter().any(|t| *t > quiet_from && *t < t_back),
+        "watchdog fed while the IMU was lost"
+    );
+    assert!(wd.iter().any(|t| *t > t_back + Duration::from_millis(500)));
 }

@@ -3,9 +3,11 @@
 
 #![allow(dead_code)]
 
+use std::os::unix::net::UnixDatagram;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use navd::ipc::IpcSettings;
@@ -131,4 +133,43 @@ impl Drop for Navd {
             let _ = self.child.wait();
         }
     }
+}
+
+/// Notifications received on a `NOTIFY_SOCKET`, with their arrival.
+pub type Log = Arc<Mutex<Vec<(Instant, String)>>>;
+
+/// Plays systemd's side of `NOTIFY_SOCKET`: receives the daemon's notifications on `sock`
+/// in a thread, one entry per line, until the log is dropped.
+pub fn listen(sock: UnixDatagram) -> Log {
+    let log: Log = Arc::default();
+    let l = log.clone();
+    sock.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        loop {
+            match sock.recv(&mut buf) {
+                Ok(n) => {
+                    let text = String::from_utf8_lossy(&buf[..n]).into_owned();
+                    let now = Instant::now();
+                    let mut g = l.lock().unwrap();
+                    for line in text.lines() {
+                        g.push((now, line.to_owned()));
+                    }
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                Err(_) => return,
+            }
+            if Arc::strong_count(&l) == 1 {
+                return;
+            }
+        }
+    });
+    log
+}
+
+/// The notifications so far.
+pub fn states(log: &Log) -> Vec<(Instant, String)> {
+    log.lock().unwrap().clone()
 }
