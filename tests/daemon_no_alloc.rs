@@ -122,10 +122,11 @@ fn the_pipeline_threads_do_not_allocate_per_sample() {
     wait_for(&p, 4000);
     let before = snapshot();
     let e0 = epochs(&p);
+    let p0 = p.shared.mech.published.get();
     wait_for(&p, 7900);
     let after = snapshot();
     let e1 = epochs(&p);
-    let published = p.shared.mech.published.get();
+    let p1 = p.shared.mech.published.get();
     p.stop();
     let per = |k: usize| after[k] - before[k];
     eprintln!(
@@ -136,14 +137,17 @@ fn the_pipeline_threads_do_not_allocate_per_sample() {
         per(AIDING as usize)
     );
     assert_eq!(per(INGEST as usize), 0, "the ingest thread allocated");
-    // Published between the snapshots: one per sample (the counts are read a moment apart).
+    // One publish per sample, and one more each time a loaded machine starves the replay past
+    // the silence limit (the last solution again, flagged IMU_LOST): iceoryx2 allocates per
+    // loan, so per publish. (The counters are read a moment apart.)
     let n = e1 - e0;
-    let expected = n * per_loan;
+    let expected = (p1 - p0) * per_loan;
     let got = per(MECH as usize);
     assert!(
         got.abs_diff(expected) <= 4 * per_loan,
         "the mechanization thread allocated {got} times over {n} samples; iceoryx2's loans \
-         account for {expected} ({per_loan} per publish, {published} published in all)"
+         account for {expected} ({per_loan} per publish, {} publishes)",
+        p1 - p0
     );
     assert_eq!(per(AIDING as usize), 0, "the aiding thread allocated");
 }
