@@ -37,19 +37,25 @@ bias_instability_deg_per_h = 3.5\nbias_correlation_time_s = 100.0\n\
 /// A 40 s drive (15 s at rest for the alignment, away to 10 m/s, a right turn, a straight),
 /// with drive15's IMU and GNSS, simulated by `navd-sim` into `dir`.
 pub fn simulate_short_drive(dir: &Path) {
+    simulate_drive(
+        dir,
+        "[[segment]]\nkind = \"static\"\nduration_s = 15.0\n\
+         [[segment]]\nkind = \"accelerate\"\nduration_s = 5.0\nspeed_mps = 10.0\n\
+         [[segment]]\nkind = \"turn\"\nduration_s = 10.0\nangle_deg = 90.0\n\
+         [[segment]]\nkind = \"hold\"\nduration_s = 10.0\n",
+    );
+}
+
+/// drive15's start, IMU and GNSS with `segments` (scenario TOML: `[[segment]]` tables, and
+/// `[[gnss.outage]]` ones if wanted), simulated by `navd-sim` into `dir`.
+pub fn simulate_drive(dir: &Path, segments: &str) {
     let drive15 = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim/drive15.toml"),
     )
     .unwrap();
     let head = &drive15[..drive15.find("[[segment]]").unwrap()];
-    let scenario = format!(
-        "{head}\n[[segment]]\nkind = \"static\"\nduration_s = 15.0\n\
-         [[segment]]\nkind = \"accelerate\"\nduration_s = 5.0\nspeed_mps = 10.0\n\
-         [[segment]]\nkind = \"turn\"\nduration_s = 10.0\nangle_deg = 90.0\n\
-         [[segment]]\nkind = \"hold\"\nduration_s = 10.0\n"
-    );
     let path = dir.join("scenario.toml");
-    std::fs::write(&path, scenario).unwrap();
+    std::fs::write(&path, format!("{head}\n{segments}")).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_navd-sim"))
         .arg("--scenario")
         .arg(&path)
