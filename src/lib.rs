@@ -40,6 +40,7 @@
 //! - [`formats`]: file formats (our CSV, KF-GINS text) and the replay output writers.
 //! - [`replay`]: the offline driver behind `navd-replay`.
 //! - [`eval`]: evaluation against the truth (errors, RMS, NEES) behind `navd-eval`.
+//! - [`latency_bench`]: the end-to-end latency benchmark behind `navd-latency`.
 #![warn(missing_docs)]
 
 pub mod align;
@@ -55,6 +56,7 @@ pub mod formats;
 pub mod gnss;
 pub mod imu;
 pub mod ipc;
+pub mod latency_bench;
 pub mod measurements;
 pub mod mech;
 pub mod replay;

@@ -34,7 +34,9 @@ const FONT_PATHS: [&str; 4] = [
     "/usr/share/fonts/TTF/DejaVuSans.ttf",
 ];
 
-fn ensure_font() -> Result<(), PlotError> {
+/// Registers the labels' font (`sans-serif`) with plotters, once per process; every plot of
+/// the crate calls it before drawing text.
+pub fn ensure_font() -> Result<(), PlotError> {
     static FONT: OnceLock<bool> = OnceLock::new();
     let ok = *FONT.get_or_init(|| {
         let candidates = std::env::var("NAVD_FONT")

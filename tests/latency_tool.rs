@@ -1,0 +1,133 @@
+//! The real `navd-latency`: both chains (producer -> navd -> consumer and producer ->
+//! forwarder -> consumer) as separate processes for 2 s at 1 kHz. It exits 0, its JSON has
+//! every sample accounted for (no drops, the count the rate, duration and warm-up give) and
+//! ordered percentiles; no latency threshold is asserted (the machine is shared). The IMU
+//! and solution buffers hold the whole run (`--buffer 2048`), so that a consumer descheduled
+//! for a while on a loaded machine loses nothing: what is checked is that every sample is
+//! delivered and measured, not how long a stall the default buffers ride out. A SIGINT in the
+//! middle of a run stops every child process.
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_navd-latency");
+
+#[test]
+fn both_chains_deliver_every_sample_and_report_ordered_percentiles() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("latency.json");
+    let png = dir.path().join("latency.png");
+    let (rate, duration, warmup) = (1000.0, 2.0, 1.0);
+    let out = Command::new(BIN)
+        .args(["--rate-hz", "1000", "--duration", "2", "--warmup", "1"])
+        .args(["--buffer", "2048"])
+        .arg("--json")
+        .arg(&json)
+        .arg("--plot")
+        .arg(&png)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{}\n{stdout}\n{stderr}", out.status);
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["parameters"]["rate_hz"], rate);
+    assert_eq!(doc["parameters"]["duration_s"], duration);
+    assert_eq!(doc["parameters"]["wait"], "block");
+    assert_eq!(doc["parameters"]["buffer"], 2048);
+    let want = rate * (duration - warmup);
+    for chain in ["navd", "baseline"] {
+        let c = &doc[chain];
+        let count = c["count"].as_u64().unwrap() as f64;
+        assert!(
+            (count - want).abs() <= 0.05 * want,
+            "{chain}: {count} latencies, expected about {want}\n{stdout}"
+        );
+        assert_eq!(c["drops"], 0, "{chain}\n{stdout}");
+        assert_eq!(c["seq_gaps"], 0, "{chain}\n{stdout}");
+        assert_eq!(c["sent"], (rate * duration) as u64, "{chain}");
+        let keys = [
+            "p50_ns", "p90_ns", "p99_ns", "p999_ns", "p9999_ns", "max_ns",
+        ];
+        let p: Vec<u64> = keys.iter().map(|k| c[k].as_u64().unwrap()).collect();
+        assert!(p[0] > 0, "{chain}: {p:?}");
+        assert!(p.windows(2).all(|w| w[0] <= w[1]), "{chain}: {p:?}");
+    }
+    // The comparison is the two chains' numbers combined.
+    let n50 = doc["navd"]["p50_ns"].as_i64().unwrap();
+    let b50 = doc["baseline"]["p50_ns"].as_i64().unwrap();
+    assert_eq!(doc["difference"]["p50_ns"].as_i64().unwrap(), n50 - b50);
+    let r = doc["ratio"]["p50"].as_f64().unwrap();
+    assert!((r - n50 as f64 / b50 as f64).abs() < 1e-12);
+    // The table names both chains; the plot is a PNG.
+    for row in ["navd", "baseline", "difference", "ratio"] {
+        assert!(
+            stdout.lines().any(|l| l.starts_with(row)),
+            "no {row} row:\n{stdout}"
+        );
+    }
+    let head = std::fs::read(&png).unwrap();
+    assert_eq!(&head[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+/// Processes whose command line mentions `tag`.
+fn processes_with(tag: &str) -> Vec<String> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let cmdline = entry.path().join("cmdline");
+        if let Ok(bytes) = std::fs::read(&cmdline) {
+            let text = String::from_utf8_lossy(&bytes).replace('\0', " ");
+            if text.contains(tag) {
+                found.push(format!("{}: {text}", entry.file_name().to_string_lossy()));
+            }
+        }
+    }
+    found
+}
+
+#[test]
+fn sigint_stops_every_child() {
+    let mut child = Command::new(BIN)
+        .args(["--duration", "30", "--only", "navd"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The run's files and service prefix are named after the orchestrator's pid.
+    let tag = format!("navd-latency-{}-", child.id());
+    let start = Instant::now();
+    while !processes_with(&tag).iter().any(|p| p.contains("producer")) {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the producer never started: {:?}",
+            processes_with(&tag)
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "navd-latency exited early"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(processes_with(&tag).iter().any(|p| p.contains("navd.toml")));
+    // SAFETY: kill(2) on our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let t = Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(15),
+            "no exit after SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert!(
+        !status.success(),
+        "an interrupted run must not report success"
+    );
+    let left = processes_with(&tag);
+    assert!(left.is_empty(), "processes left behind: {left:?}");
+}
