@@ -130,4 +130,11 @@ fn sigint_stops_every_child() {
     );
     let left = processes_with(&tag);
     assert!(left.is_empty(), "processes left behind: {left:?}");
+    // Nor the run's directory (it is kept after a failure, not after a stop request).
+    let dirs: Vec<_> = std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&tag))
+        .collect();
+    assert!(dirs.is_empty(), "run directory left behind: {dirs:?}");
 }

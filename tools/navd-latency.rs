@@ -30,7 +30,7 @@ use navd::latency_bench::hops::producer::ProducerOptions;
 use navd::latency_bench::hops::{self, write_json};
 use navd::latency_bench::plot::plot_cdf;
 use navd::latency_bench::report::{Document, Parameters};
-use navd::latency_bench::{HopWait, run_settings, sched};
+use navd::latency_bench::{BenchError, HopWait, run_settings, sched};
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum WaitArg {
@@ -135,6 +135,10 @@ struct RunArgs {
     /// Draw the latency CDFs (PNG).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Run even where --wait spin with --rt-priority leaves a spinning SCHED_FIFO thread
+    /// without a CPU of its own (it then starves the threads it waits for).
+    #[arg(long)]
+    force: bool,
     /// Keep the run's directory (configuration, logs, reports) and print its path.
     #[arg(long)]
     keep: bool,
@@ -317,6 +321,20 @@ fn check(a: &RunArgs) -> Result<()> {
     {
         bail!("--rt-priority must be in 1..=99");
     }
+    // Busy-polling threads: navd's ingest and mechanization threads and the consumer (the
+    // baseline: the forwarder and the consumer); the producer needs a CPU to send.
+    let spinners = if a.only == Only::Baseline { 2 } else { 3 };
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if a.wait.wait == WaitArg::Spin && a.rt_priority.is_some() && cpus < spinners + 1 && !a.force {
+        bail!(
+            "--wait spin with --rt-priority needs {} CPUs here ({spinners} SCHED_FIFO threads \
+             spinning and the producer), this machine has {cpus}: a spinning SCHED_FIFO thread \
+             is never preempted by one of the same priority, so the threads it waits for \
+             starve (measured on 2 CPUs: the consumer never ran). Use block or hybrid, or \
+             --force",
+            spinners + 1
+        );
+    }
     Ok(())
 }
 
@@ -366,8 +384,13 @@ fn run(a: &RunArgs) -> Result<()> {
         }
     }
     if let Some(e) = failure {
-        // Every child has been stopped (dropped); the logs stay for a look.
-        eprintln!("navd-latency: the run's files are in {}", dir.display());
+        // Every child has been stopped (dropped). The logs stay for a look after a failure,
+        // not after a stop request.
+        if matches!(e, BenchError::Interrupted) && !a.keep {
+            remove_run_dir(&dir);
+        } else {
+            eprintln!("navd-latency: the run's files are in {}", dir.display());
+        }
         return Err(e.into());
     }
     let find = |m: Middle| results.iter().find(|r| r.middle == m);
