@@ -39,6 +39,14 @@ pub enum BenchError {
         /// The end of its log.
         tail: String,
     },
+    /// Nobody subscribed to a helper's service in time.
+    #[error("no subscriber on {service} after {waited_s} s")]
+    NoSubscriber {
+        /// The service.
+        service: String,
+        /// How long the helper waited (s).
+        waited_s: f64,
+    },
     /// A signal asked the benchmark to stop.
     #[error("interrupted by a signal")]
     Interrupted,

@@ -71,11 +71,10 @@ pub fn run(
     let give_up = monotonic_ns() + s_to_ns(opts.subscriber_timeout_s);
     while publisher.subscriber_count() == 0 {
         if stop.load(Ordering::Relaxed) || monotonic_ns() > give_up {
-            return Err(BenchError::Options(format!(
-                "no subscriber on {} after {} s",
-                publisher.service(),
-                opts.subscriber_timeout_s
-            )));
+            return Err(BenchError::NoSubscriber {
+                service: publisher.service().to_owned(),
+                waited_s: opts.subscriber_timeout_s,
+            });
         }
         std::thread::sleep(Duration::from_millis(1));
     }
