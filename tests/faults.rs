@@ -271,3 +271,154 @@ fn a_killed_imu_driver_is_reported_lost_and_navd_recovers_when_it_returns() {
     );
     assert!(wd.iter().any(|t| *t > t_back + Duration::from_millis(500)));
 }
+
+/// Truth positions of a `navd-sim` run: (t, lat_rad, lon_rad).
+fn truth(dir: &Path) -> Vec<(f64, f64, f64)> {
+    std::fs::read_to_string(dir.join("truth.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').take(3).map(|x| x.parse().unwrap()).collect();
+            (v[0], v[1].to_radians(), v[2].to_radians())
+        })
+        .collect()
+}
+
+/// Horizontal distance (m) of a solution from the truth at its time.
+fn horizontal_error(truth: &[(f64, f64, f64)], s: &NavSolution) -> f64 {
+    let t = s.t_imu_ns as f64 * 1e-9;
+    let k = truth
+        .partition_point(|r| r.0 < t - 1e-6)
+        .min(truth.len() - 1);
+    let (_, lat, lon) = truth[k];
+    let r = navd::earth::wgs84::A;
+    let dn = (s.lat_rad - lat) * r;
+    let de = (s.lon_rad - lon) * r * lat.cos();
+    dn.hypot(de)
+}
+
+#[test]
+fn a_gnss_outage_is_coasted_through_and_outliers_are_rejected() {
+    use navd::ipc::abi::solution_flags::{COASTING, GNSS_AIDED};
+    use navd::ipc::{SolutionClient, StatusClient};
+
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // 15 s at rest, away to 10 m/s, a straight, a right turn and a long straight; no GNSS
+    // from 60 s to 120 s.
+    daemon_common::simulate_drive(
+        d,
+        "[[segment]]\nkind = \"static\"\nduration_s = 15.0\n\
+         [[segment]]\nkind = \"accelerate\"\nduration_s = 5.0\nspeed_mps = 10.0\n\
+         [[segment]]\nkind = \"hold\"\nduration_s = 30.0\n\
+         [[segment]]\nkind = \"turn\"\nduration_s = 10.0\nangle_deg = 90.0\n\
+         [[segment]]\nkind = \"hold\"\nduration_s = 75.0\n\
+         [[gnss.outage]]\nstart_s = 60.0\nend_s = 120.0\n",
+    );
+    // Outliers in 5 % of the fixes before the outage: 50 m and 1 km north, alternately.
+    let gnss = std::fs::read_to_string(d.join("gnss.csv")).unwrap();
+    let mut lines: Vec<String> = gnss.lines().map(str::to_owned).collect();
+    let mut outliers = 0;
+    for (j, line) in lines.iter_mut().enumerate().skip(1) {
+        let mut v: Vec<String> = line.split(',').map(str::to_owned).collect();
+        let t: f64 = v[0].parse().unwrap();
+        if j % 20 == 7 && (25.0..60.0).contains(&t) {
+            let jump_m = if outliers % 2 == 0 { 50.0 } else { 1000.0 };
+            let lat: f64 = v[2].parse().unwrap();
+            v[2] = format!("{}", lat + (jump_m / navd::earth::wgs84::A).to_degrees());
+            *line = v.join(",");
+            outliers += 1;
+        }
+    }
+    assert!(outliers >= 2);
+    std::fs::write(d.join("gnss.csv"), lines.join("\n") + "\n").unwrap();
+
+    let prefix = unique_prefix("outage");
+    let ipc = daemon_common::settings(&prefix);
+    let mut sol = SolutionClient::new(&ipc).unwrap();
+    let mut status = StatusClient::new(&ipc).unwrap();
+    let config = format!(
+        "[ipc]\nprefix = \"{prefix}\"\n[daemon]\nimu_silence_periods = 100\n\
+         [filter]\napply_delay_s = 0.25\n[nhc]\nenabled = true\n\
+         [gnss]\nsource = \"replay\"\nlever_arm_m = [0.5, 0.0, -1.2]\n\
+         [gnss.replay]\nfile = \"{}\"\n\
+         [imu]\nsource = \"replay\"\n{}[imu.replay]\nfile = \"{}\"\nspeed = 10.0\n",
+        d.join("gnss.csv").display(),
+        daemon_common::DRIVE_IMU_KEYS,
+        d.join("imu_increments.txt").display()
+    );
+    let mut navd = Navd::start(d, &config, &[]);
+    let mut got = Vec::new();
+    let mut last_status = None;
+    let start = Instant::now();
+    loop {
+        match sol.next(Duration::from_millis(200)).unwrap() {
+            Some(s) => got.push(s),
+            None if navd.child.try_wait().unwrap().is_some() => break,
+            None => {}
+        }
+        while let Some(s) = status.next(Duration::ZERO).unwrap() {
+            last_status = Some(s);
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{}",
+            navd.log_text()
+        );
+    }
+    while let Some(s) = status.next(Duration::from_millis(100)).unwrap() {
+        last_status = Some(s);
+    }
+    assert!(navd.wait(Duration::from_secs(1)).unwrap().success());
+    let truth = truth(d);
+    let at = |t: f64| {
+        got.iter()
+            .find(|s| s.t_imu_ns as f64 * 1e-9 >= t)
+            .unwrap_or_else(|| panic!("no solution at {t} s"))
+    };
+    let sigma_h = |s: &NavSolution| s.sigma_pos_n_m[0].hypot(s.sigma_pos_n_m[1]);
+
+    // Every outlier rejected by the gate; the solution kept its normal error meanwhile.
+    let st = last_status.expect("a final status");
+    assert!(
+        st.updates_rejected[0] >= outliers,
+        "{:?}",
+        st.updates_rejected
+    );
+    let worst_before = got
+        .iter()
+        .filter(|s| (25.0..60.0).contains(&(s.t_imu_ns as f64 * 1e-9)))
+        .map(|s| horizontal_error(&truth, s))
+        .fold(0.0, f64::max);
+    assert!(worst_before < 2.0, "{worst_before} m with outliers");
+    // During the outage: coasting, not aided, sigmas growing.
+    let before = at(59.0);
+    assert!(before.flags & GNSS_AIDED != 0);
+    for t in [70.0, 90.0, 119.0] {
+        let s = at(t);
+        assert!(
+            s.flags & COASTING != 0 && s.flags & GNSS_AIDED == 0,
+            "{t} s: {:#x}",
+            s.flags
+        );
+    }
+    assert!(at(119.0).coasting_s > 55.0);
+    assert!(
+        sigma_h(at(119.0)) > 3.0 * sigma_h(before),
+        "{} vs {}",
+        sigma_h(at(119.0)),
+        sigma_h(before)
+    );
+    // Re-converged after it.
+    let after = at(134.0);
+    assert!(after.flags & GNSS_AIDED != 0, "{:#x}", after.flags);
+    assert!(
+        sigma_h(after) < 1.5 * sigma_h(before),
+        "{} vs {}",
+        sigma_h(after),
+        sigma_h(before)
+    );
+    let err = horizontal_error(&truth, after);
+    assert!(err < 2.0, "{err} m after the outage");
+}
