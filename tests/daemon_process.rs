@@ -2,7 +2,7 @@
 //! drive gives a solution per IMU sample with contiguous sequence numbers and nothing
 //! dropped, and the states are those `navd-replay` computes from the same files, number for
 //! number; SIGTERM stops the daemon within a second, cleanly; an IMU driver process
-//! (`navd-imu-publish`) drives it over iceoryx2, every sample giving one solution.
+//! (`navd-imu-publish`) drives it over iceoryx2, every increment giving one solution.
 
 mod daemon_common;
 
@@ -254,6 +254,16 @@ fn an_iceoryx2_driver_process_drives_the_daemon_end_to_end() {
     while let Some(s) = sol.next(Duration::from_millis(300)).unwrap() {
         got.push(s);
     }
+    // A status counting every sample (they come once a second), read while navd runs.
+    let mut st = None;
+    let until = Instant::now() + Duration::from_secs(3);
+    while Instant::now() < until && st.is_none() {
+        if let Some(s) = status.next(Duration::from_millis(100)).unwrap()
+            && s.imu_received == 600
+        {
+            st = Some(s);
+        }
+    }
     let out = driver.wait_with_output().unwrap();
     let summary = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{summary}\n{}", navd.log_text());
@@ -269,14 +279,14 @@ fn an_iceoryx2_driver_process_drives_the_daemon_end_to_end() {
         "{:#x}",
         last.flags
     );
-    // One solution per sample (and, on a loaded machine, one flagged IMU_LOST per silence
-    // longer than the limit).
+    // One solution per increment: the first of the 600 samples opens the first interval (and
+    // on a loaded machine, one more flagged IMU_LOST per silence longer than the limit).
     let samples: Vec<NavSolution> = got
         .iter()
         .filter(|s| s.flags & solution_flags::IMU_LOST == 0)
         .copied()
         .collect();
-    assert_eq!(samples.len(), 600, "{}", navd.log_text());
+    assert_eq!(samples.len(), 599, "{}", navd.log_text());
     for w in samples.windows(2) {
         // The driver's stamps travel through: 5 ms apart (to the nanosecond rounding of the
         // seconds in between), sent in order.
@@ -284,12 +294,7 @@ fn an_iceoryx2_driver_process_drives_the_daemon_end_to_end() {
         assert!(w[1].t_imu_send_ns > w[0].t_imu_send_ns);
         assert!(w[1].t_arrival_ns >= w[1].t_imu_send_ns);
     }
-    let mut st = None;
-    while let Some(s) = status.next(Duration::from_millis(100)).unwrap() {
-        st = Some(s);
-    }
-    let st = st.expect("a status");
-    assert_eq!(st.imu_received, 600);
+    let st = st.expect("no status counting the 600 samples");
     assert_eq!(st.imu_rejected, [0; 4]);
     assert_eq!(st.imu_queue_full, 0);
 }
