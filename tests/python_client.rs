@@ -279,8 +279,8 @@ fn the_client_receives_a_running_navds_solutions() {
     let text = String::from_utf8(out.stdout).unwrap();
     let got = parse_solutions(&text, "navd_client.py stdout").unwrap();
     assert_eq!(got.len(), n, "{stderr}");
-    // Consecutive solutions of the 200 Hz simulator, at the scenario's start (drive15:
-    // 30.5 N, 114.3 E, 25 m), stamped by navd as they went out.
+    // Consecutive solutions of the 200 Hz simulator, stamped by navd as they went out, and
+    // (once aligned) at the scenario's start (drive15: 30.5 N, 114.3 E, 25 m).
     for w in got.windows(2) {
         assert_eq!(w[1].seq, w[0].seq + 1);
         let dt = (w[1].t_imu_ns - w[0].t_imu_ns) as f64 * 1e-9;
@@ -289,6 +289,10 @@ fn the_client_receives_a_running_navds_solutions() {
     }
     for g in &got {
         assert_eq!(g.layout_version, navd::ipc::abi::LAYOUT_VERSION);
+        // Before the alignment the solution is flagged invalid and holds no position.
+        if g.flags & navd::ipc::abi::solution_flags::INVALID != 0 {
+            continue;
+        }
         assert!(
             (g.lat_rad.to_degrees() - 30.5).abs() < 1e-3,
             "{}",
