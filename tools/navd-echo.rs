@@ -18,7 +18,7 @@
 //! buffers and flushing the CSV), or with status 1 when nothing arrived for `--timeout`
 //! seconds. A summary goes to stderr.
 
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -447,20 +447,7 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let level = if cli.verbose {
-        tracing::Level::DEBUG
-    } else {
-        tracing::Level::WARN
-    };
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::stderr().is_terminal())
-        .with_max_level(level)
-        .with_target(false)
-        .init();
-    if !cli.verbose {
-        iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Warn);
-    }
+    navd::ipc::tool_logging::init(cli.verbose, tracing::Level::WARN);
     match run(&cli) {
         Ok(true) => std::process::ExitCode::SUCCESS,
         Ok(false) => std::process::ExitCode::FAILURE,

@@ -25,7 +25,6 @@
 //! 100 ms so that a signal is seen promptly); it then prints its one-line summary to stderr
 //! and exits with status 0.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -376,20 +375,7 @@ fn next_gnss(
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let level = if cli.verbose {
-        tracing::Level::DEBUG
-    } else {
-        tracing::Level::INFO
-    };
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::stderr().is_terminal())
-        .with_max_level(level)
-        .with_target(false)
-        .init();
-    if !cli.verbose {
-        iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Warn);
-    }
+    navd::ipc::tool_logging::init(cli.verbose, tracing::Level::INFO);
     match run(&cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

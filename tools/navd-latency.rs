@@ -15,7 +15,6 @@
 //!
 //! SIGINT/SIGTERM stop the run: every child is stopped (SIGTERM, then SIGKILL) before exit.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -461,20 +460,7 @@ fn remove_run_dir(dir: &Path) {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let level = if cli.verbose {
-        tracing::Level::DEBUG
-    } else {
-        tracing::Level::INFO
-    };
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::stderr().is_terminal())
-        .with_max_level(level)
-        .with_target(false)
-        .init();
-    if !cli.verbose {
-        iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Warn);
-    }
+    navd::ipc::tool_logging::init(cli.verbose, tracing::Level::INFO);
     let result = match &cli.cmd {
         Some(cmd) => helper(cmd),
         None => run(&cli.run),

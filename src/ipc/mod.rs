@@ -27,6 +27,7 @@ pub mod publisher;
 mod service;
 pub mod settings;
 pub mod subscriber;
+pub mod tool_logging;
 
 pub use client::{Client, SolutionClient, StatusClient};
 pub use error::IpcError;
