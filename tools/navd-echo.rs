@@ -30,7 +30,7 @@ use iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSetBuilder,
 use navd::daemon::clock::monotonic_ns;
 use navd::formats::solution::SolutionWriter;
 use navd::ipc::abi::{LatencyPercentiles, NavSolution, NavStatus};
-use navd::ipc::describe::{FlagWords, phase_name};
+use navd::ipc::describe::{FlagWords, percentiles_us, phase_name};
 use navd::ipc::{IpcSettings, NavdNode, SolutionSubscriber, StatusSubscriber};
 use navd::units::rad_to_deg;
 
@@ -206,16 +206,7 @@ fn solution_line(s: &NavSolution, t_recv_ns: i64) -> String {
 }
 
 fn percentiles(l: &LatencyPercentiles) -> String {
-    let us = |ns: u64| ns as f64 * 1e-3;
-    format!(
-        "p50 {:.1} p90 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} us (n {})",
-        us(l.p50_ns),
-        us(l.p90_ns),
-        us(l.p99_ns),
-        us(l.p999_ns),
-        us(l.max_ns),
-        l.count
-    )
+    percentiles_us(l)
 }
 
 /// One status line: health in words, rates, totals and drops, latency percentiles.

@@ -35,10 +35,12 @@ pub struct Recorder {
     exchange: Arc<Exchange>,
 }
 
-/// The reading side.
+/// The reading side. Besides the percentiles of each period it keeps a histogram of the
+/// whole run ([`Reader::run_total`]).
 #[derive(Debug)]
 pub struct Reader {
     exchange: Arc<Exchange>,
+    total: std::sync::Mutex<Box<Histogram<u64>>>,
 }
 
 /// A connected recorder and reader.
@@ -54,7 +56,10 @@ pub fn channel() -> (Recorder, Reader) {
             current: histogram(),
             exchange: exchange.clone(),
         },
-        Reader { exchange },
+        Reader {
+            exchange,
+            total: std::sync::Mutex::new(histogram()),
+        },
     )
 }
 
@@ -96,20 +101,38 @@ impl Reader {
             }
         }
         if let Some(mut h) = merged {
-            if !h.is_empty() {
-                out = LatencyPercentiles {
-                    count: h.len(),
-                    p50_ns: h.value_at_quantile(0.50),
-                    p90_ns: h.value_at_quantile(0.90),
-                    p99_ns: h.value_at_quantile(0.99),
-                    p999_ns: h.value_at_quantile(0.999),
-                    max_ns: h.max(),
-                };
+            out = percentiles(&h);
+            if let Ok(mut total) = self.total.lock() {
+                // Same bounds: cannot fail.
+                let _ = total.add(&*h);
             }
             h.reset();
             let _ = self.exchange.empty.push(h);
         }
         out
+    }
+
+    /// Percentiles of everything taken so far by [`Reader::take`] (the whole run).
+    pub fn run_total(&self) -> LatencyPercentiles {
+        self.total
+            .lock()
+            .map(|h| percentiles(&h))
+            .unwrap_or_default()
+    }
+}
+
+/// The percentiles of `h` (all zero when it is empty).
+fn percentiles(h: &Histogram<u64>) -> LatencyPercentiles {
+    if h.is_empty() {
+        return LatencyPercentiles::default();
+    }
+    LatencyPercentiles {
+        count: h.len(),
+        p50_ns: h.value_at_quantile(0.50),
+        p90_ns: h.value_at_quantile(0.90),
+        p99_ns: h.value_at_quantile(0.99),
+        p999_ns: h.value_at_quantile(0.999),
+        max_ns: h.max(),
     }
 }
 
@@ -152,5 +175,27 @@ mod tests {
         rec.hand_over();
         taken += reader.take().count;
         assert_eq!(taken, 2000);
+    }
+
+    #[test]
+    fn the_run_total_holds_every_period() {
+        let (mut rec, reader) = channel();
+        // Two periods, 1..=1000 us then 1001..=2000 us: each period's own percentiles, and
+        // over the run p50 = 1000 us, p99 = 1980 us, max 2000 us.
+        for period in 0..2i64 {
+            for k in 1..=1000i64 {
+                rec.record((period * 1000 + k) * 1000);
+            }
+            rec.hand_over();
+            let p = reader.take();
+            assert_eq!(p.count, 1000);
+            assert!(p.max_ns > (period as u64 * 1000 + 999) * 1000, "{p:?}");
+        }
+        let near = |a: u64, b: u64| (a as f64 / b as f64 - 1.0).abs() < 2e-3;
+        let t = reader.run_total();
+        assert_eq!(t.count, 2000);
+        assert!(near(t.p50_ns, 1_000_000), "{t:?}");
+        assert!(near(t.p99_ns, 1_980_000), "{t:?}");
+        assert!(near(t.max_ns, 2_000_000), "{t:?}");
     }
 }

@@ -10,6 +10,7 @@
 use std::time::Duration;
 
 use crate::ipc::abi::{NavSolution, NavStatus};
+use crate::ipc::publisher::Loan;
 use crate::ipc::{IpcSettings, NavdNode, SolutionPublisher, StatusPublisher};
 
 use super::config::{DaemonConfig, GnssSourceConfig, ImuSourceConfig};
@@ -25,7 +26,13 @@ use super::source::{AidSource, SourceError};
 use super::supervisor::{Exit, Signals, StatusSink, supervise};
 
 /// Solutions to `<prefix>/solution` (made in the mechanization thread).
+///
+/// After each publish (in [`SolutionSink::wake`], past the own-work measurement) it loans the
+/// sample for the next solution ([`SolutionPublisher::loan`]), so that the next publish only
+/// writes and sends.
 pub struct IpcSolutionSink {
+    // The loan before its publisher (fields drop in order).
+    next: Option<Loan<NavSolution>>,
     publisher: SolutionPublisher,
     failures: LogLimiter,
     _node: NavdNode,
@@ -36,7 +43,9 @@ impl IpcSolutionSink {
     pub fn new(settings: &IpcSettings) -> Result<Self, String> {
         let node = NavdNode::new(settings, "navd-solution").map_err(|e| e.to_string())?;
         let publisher = SolutionPublisher::new(&node).map_err(|e| e.to_string())?;
+        let next = publisher.loan().ok();
         Ok(Self {
+            next,
             publisher,
             failures: LogLimiter::new(10, 10.0),
             _node: node,
@@ -47,7 +56,11 @@ impl IpcSolutionSink {
 impl SolutionSink for IpcSolutionSink {
     #[inline]
     fn publish(&mut self, s: &NavSolution) -> bool {
-        match self.publisher.send_only(s) {
+        let sent = match self.next.take() {
+            Some(loan) => self.publisher.send_loaned(loan, s),
+            None => self.publisher.send_only(s),
+        };
+        match sent {
             Ok(_) => true,
             Err(e) => {
                 if let Some(suppressed) = self.failures.allow(super::clock::monotonic_ns()) {
@@ -61,6 +74,10 @@ impl SolutionSink for IpcSolutionSink {
     #[inline]
     fn wake(&mut self) {
         self.publisher.notify();
+        if self.next.is_none() {
+            // A failed loan is retried (and reported) by the next publish.
+            self.next = self.publisher.loan().ok();
+        }
     }
 }
 

@@ -22,6 +22,7 @@ use crate::ipc::abi::NavStatus;
 
 use super::pipeline::Pipeline;
 use super::status::{StatusBuilder, status_line};
+use crate::ipc::describe::percentiles_us;
 
 /// Where the status goes (the iceoryx2 publisher; a collector in tests).
 pub trait StatusSink {
@@ -145,6 +146,11 @@ pub fn supervise(
         stop_ms = t.elapsed().as_secs_f64() * 1e3,
         "stopped: {}",
         status_line(&s)
+    );
+    tracing::info!(
+        "over the run: own work (pop to publish) {}; IMU arrival to publish {}",
+        percentiles_us(&pipeline.mech_latency.run_total()),
+        percentiles_us(&pipeline.arrival_latency.run_total())
     );
     exit
 }

@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use super::abi::{health_flags, solution_flags};
+use super::abi::{LatencyPercentiles, health_flags, solution_flags};
 
 /// The names of the [`solution_flags`] bits, in bit order.
 pub const SOLUTION_FLAG_NAMES: [(u32, &str); 7] = [
@@ -89,6 +89,21 @@ pub fn phase_name(phase: u32) -> std::borrow::Cow<'static, str> {
         3 => "running".into(),
         p => format!("phase{p}").into(),
     }
+}
+
+/// Latency percentiles in microseconds, one line:
+/// `p50 2.3 p90 3.6 p99 6.4 p99.9 14.7 max 27.9 us (n 1001)`.
+pub fn percentiles_us(l: &LatencyPercentiles) -> String {
+    let us = |ns: u64| ns as f64 * 1e-3;
+    format!(
+        "p50 {:.1} p90 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} us (n {})",
+        us(l.p50_ns),
+        us(l.p90_ns),
+        us(l.p99_ns),
+        us(l.p999_ns),
+        us(l.max_ns),
+        l.count
+    )
 }
 
 #[cfg(test)]

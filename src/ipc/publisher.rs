@@ -16,12 +16,14 @@
 //! (`RetryUntilDelivered`) can never apply.
 
 use std::cell::Cell;
+use std::mem::MaybeUninit;
 use std::sync::Arc;
 
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{BackpressureStrategy, PortFactory, ipc};
+use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use super::abi::{GnssFixMsg, ImuSampleMsg, NavSolution, NavStatus};
@@ -39,6 +41,16 @@ pub type StatusPublisher = TopicPublisher<NavStatus>;
 pub type ImuPublisher = TopicPublisher<ImuSampleMsg>;
 /// Publisher of GNSS fixes (`<prefix>/gnss`), for GNSS drivers.
 pub type GnssPublisher = TopicPublisher<GnssFixMsg>;
+
+/// A sample of a [`TopicPublisher`] loaned ahead of its message ([`TopicPublisher::loan`]);
+/// dropping it returns the chunk. Drop it before its publisher.
+pub struct Loan<T: Message>(SampleMutUninit<ipc::Service, MaybeUninit<T>, ()>);
+
+impl<T: Message> std::fmt::Debug for Loan<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Loan")
+    }
+}
 
 /// A publisher of `T` on its topic's service, with the notifier of the event service of the
 /// same name. Not `Send`: create it in the thread that publishes.
@@ -130,16 +142,39 @@ impl<T: Message> TopicPublisher<T> {
         Ok(delivered)
     }
 
+    /// Loans a sample now for a later [`TopicPublisher::send_loaned`]. The loan (iceoryx2
+    /// reclaims the samples the subscribers released and takes a free chunk) is most of the
+    /// cost of a publish and its slowest part; a real-time thread loans the next sample after
+    /// a publish, while it waits for its next input, and so takes the loan off its
+    /// input-to-publish path. A loan holds one of the publisher's
+    /// [`PUBLISHER_MAX_LOANED`] chunks until it is sent or dropped.
     #[inline]
-    fn deliver(&self, msg: &T, stamp: bool) -> Result<usize, IpcError> {
-        let sample = self
-            .publisher
+    pub fn loan(&self) -> Result<Loan<T>, IpcError> {
+        self.publisher
             .loan_uninit()
+            .map(Loan)
             .map_err(|source| IpcError::Loan {
                 service: Arc::clone(&self.service),
                 source,
-            })?;
-        let mut sample = sample.write_payload(*msg);
+            })
+    }
+
+    /// Writes `msg` into a sample loaned by [`TopicPublisher::loan`] and sends it without
+    /// notifying (as [`TopicPublisher::send_only`]).
+    #[inline]
+    pub fn send_loaned(&self, loan: Loan<T>, msg: &T) -> Result<usize, IpcError> {
+        self.send_sample(loan, msg, false)
+    }
+
+    #[inline]
+    fn deliver(&self, msg: &T, stamp: bool) -> Result<usize, IpcError> {
+        let loan = self.loan()?;
+        self.send_sample(loan, msg, stamp)
+    }
+
+    #[inline]
+    fn send_sample(&self, loan: Loan<T>, msg: &T, stamp: bool) -> Result<usize, IpcError> {
+        let mut sample = loan.0.write_payload(*msg);
         if stamp {
             sample.payload_mut().stamp_send(monotonic_ns());
         }
