@@ -13,11 +13,12 @@ use navd::daemon::mech::SolutionSink;
 use navd::daemon::pipeline::{Pipeline, PipelineSpec, QueueSizes};
 use navd::daemon::rt::ThreadSettings;
 use navd::daemon::source::{AidSource, GpsTime, ImuInput, ImuPoll, ImuSource, SourceError};
+use navd::daemon::status::StatusBuilder;
 use navd::filter::config::AidingConfig;
 use navd::filter::navigator::AidedNavigator;
 use navd::filter::nominal::NominalConfig;
 use navd::imu::{ImuLimits, ImuSample, IncrementBuilder, SampleKind};
-use navd::ipc::abi::{NavSolution, solution_flags};
+use navd::ipc::abi::{NavSolution, health_flags, solution_flags};
 use navd::measurements::Aid;
 use navd::sim::{Scenario, Simulator};
 
@@ -29,6 +30,8 @@ struct VecSource {
     start: Option<Instant>,
     /// Stop delivering (silence) after this many samples, without ending.
     silent_after: usize,
+    /// The driver's sequence number of the k-th sample delivered (from 1).
+    seq_of: fn(usize) -> u64,
 }
 
 impl ImuSource for VecSource {
@@ -57,7 +60,7 @@ impl ImuSource for VecSource {
         self.k += 1;
         Ok(ImuPoll::Sample(ImuInput {
             sample: s,
-            seq: Some(self.k as u64),
+            seq: Some((self.seq_of)(self.k)),
             t_send_ns: 0,
             gps: GpsTime::UNKNOWN,
         }))
@@ -177,6 +180,7 @@ fn spec(
                 speed,
                 start: None,
                 silent_after,
+                seq_of: |k| k as u64,
             }) as Box<dyn ImuSource>)
         }),
         aids: Box::new(move || Ok(vec![Box::new(VecAids { aids, k: 0 }) as Box<dyn AidSource>])),
@@ -319,6 +323,39 @@ fn bad_samples_are_counted_and_never_reach_the_state() {
     );
     assert!(sols.windows(2).all(|w| w[1].seq == w[0].seq + 1));
     assert_eq!(sols.last().unwrap().rejected_imu_samples, 3);
+}
+
+#[test]
+fn samples_lost_before_navd_are_counted_from_the_sequence_numbers() {
+    let d = drive(5.0);
+    let n = d.samples.len();
+    let got = Arc::new(Mutex::new(Vec::new()));
+    let mut s = spec(&d, d.samples.clone(), 0.0, usize::MAX, got.clone());
+    // The driver's numbers jump by 8 at the 300th sample (7 samples lost before navd, in an
+    // iceoryx2 buffer, say), then restart at 0 at the 600th (a restarted driver: nothing lost).
+    s.imu = Box::new(move || {
+        Ok(Box::new(VecSource {
+            samples: d.samples.clone(),
+            k: 0,
+            speed: 0.0,
+            start: None,
+            silent_after: usize::MAX,
+            seq_of: |k| match k {
+                ..300 => k as u64,
+                300..600 => k as u64 + 7,
+                _ => (k - 600) as u64,
+            },
+        }) as Box<dyn ImuSource>)
+    });
+    let p = Pipeline::start(s).unwrap();
+    let p = run_to_end(p, Duration::from_secs(30));
+    assert_eq!(p.shared.ingest.seq_lost.get(), 7);
+    assert_eq!(p.shared.ingest.seq_gaps.get(), 2);
+    let status = StatusBuilder::new(1024).build(&p);
+    assert_eq!(status.imu_lost_samples, 7);
+    assert_ne!(status.health & health_flags::DEGRADED, 0);
+    // Every sample that arrived is used: one solution per increment.
+    assert_eq!(got.lock().unwrap().len(), n - 1);
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! The wire layout of every message in `navd::ipc::abi` against a hand-written table (the one
 //! in the README: field, offset, type, unit). Other languages depend on these numbers: a change
-//! here is a new `LAYOUT_VERSION` and a new type name.
+//! here is a new layout version of that message (`layout_version`) and a new type name.
 //!
 //! The offsets were computed by hand from the C layout rules (each field at the next multiple
 //! of its alignment; u32/i32 align 4, u64/i64/f64 and the structs align 8), not read from the
@@ -11,7 +11,7 @@
 mod ipc_common;
 
 use ipc_common::layout::rust_layouts;
-use navd::ipc::abi::LAYOUT_VERSION;
+use navd::ipc::abi::{LAYOUT_VERSION, STATUS_LAYOUT_VERSION};
 
 /// (field, offset in bytes, type, unit).
 type Row = (&'static str, usize, &'static str, &'static str);
@@ -155,6 +155,7 @@ const NAV_STATUS: &[Row] = &[
     ("mech_latency", 504, "LatencyPercentiles", "ns"),
     ("arrival_to_publish", 552, "LatencyPercentiles", "ns"),
     ("imu_silence_s", 600, "f64", "s"),
+    ("imu_lost_samples", 608, "u64", "count"),
 ];
 
 /// (Rust type, iceoryx2 type name, size, alignment, fields).
@@ -169,7 +170,7 @@ const MESSAGES: &[(&str, &str, usize, usize, &[Row])] = &[
         8,
         LATENCY_PERCENTILES,
     ),
-    ("NavStatus", "navd::NavStatus_v1", 608, 8, NAV_STATUS),
+    ("NavStatus", "navd::NavStatus_v2", 616, 8, NAV_STATUS),
 ];
 
 /// Size in bytes of a type as the table writes it.
@@ -229,12 +230,15 @@ fn the_fields_tile_each_message_without_implicit_padding() {
 #[test]
 fn the_type_names_carry_the_layout_version() {
     assert_eq!(LAYOUT_VERSION, 1);
-    for &(_, type_name, ..) in MESSAGES {
+    assert_eq!(STATUS_LAYOUT_VERSION, 2);
+    for &(name, type_name, ..) in MESSAGES {
+        let version = if name == "NavStatus" {
+            STATUS_LAYOUT_VERSION
+        } else {
+            LAYOUT_VERSION
+        };
         assert!(type_name.starts_with("navd::"), "{type_name}");
-        assert!(
-            type_name.ends_with(&format!("_v{LAYOUT_VERSION}")),
-            "{type_name}"
-        );
+        assert!(type_name.ends_with(&format!("_v{version}")), "{type_name}");
     }
     // Every message starts with layout_version, except the embedded percentiles.
     for &(name, _, _, _, rows) in MESSAGES {

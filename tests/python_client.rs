@@ -191,6 +191,8 @@ fn receive_case(test: &str, python_first: bool) {
         line.contains(" health imu_ok|gnss_ok|aligned|degraded running "),
         "{line}"
     );
+    // The last field of the layout (imu_lost_samples = 50 + seq).
+    assert!(line.contains(" lost 53 "), "{line}");
 }
 
 #[test]

@@ -215,7 +215,7 @@ fn status_line(s: &NavStatus) -> String {
     format!(
         "status #{} up {:.1} s  health {}  {} ({} states)  rates imu {:.1} gnss {:.2} solution \
          {:.1} Hz  imu {} received, rejected {nf} non-finite {range} range {order} order {gap} \
-         gap, queue full {} (high {} of {})  records full {} (high {})  solutions {} failed {}  \
+         gap, lost before navd {}, queue full {} (high {} of {})  records full {} (high {})  solutions {} failed {}  \
          gnss {} invalid {}  corrections {} late {}  too old {}  reacquisitions {}  nis pos \
          {:.2} vel {:.2}  silence {:.3} s  arrival->publish {}  mech {}",
         s.seq,
@@ -227,6 +227,7 @@ fn status_line(s: &NavStatus) -> String {
         s.gnss_rate_hz,
         s.solution_rate_hz,
         s.imu_received,
+        s.imu_lost_samples,
         s.imu_queue_full,
         s.imu_queue_high_water,
         s.imu_queue_capacity,

@@ -49,6 +49,7 @@ pub fn run(
     let mut builder = IncrementBuilder::new(params.limits);
     let mut reject_log = LogLimiter::new(10, 1.0);
     let mut full_log = LogLimiter::new(3, 1.0);
+    let mut lost_log = LogLimiter::new(3, 1.0);
     let mut last_seq: Option<u64> = None;
     let c = &shared.ingest;
     c.last_arrival_ns.store(monotonic_ns(), Ordering::Relaxed);
@@ -77,10 +78,25 @@ pub fn run(
             tracing::info!(source = %name, "IMU back");
         }
         if let Some(seq) = input.seq {
-            if let Some(prev) = last_seq
-                && seq != prev.wrapping_add(1)
-            {
-                c.seq_gaps.add(1);
+            if let Some(prev) = last_seq {
+                let expected = prev.wrapping_add(1);
+                if seq != expected {
+                    c.seq_gaps.add(1);
+                }
+                // A jump forward is samples lost before navd (the driver's or iceoryx2's
+                // buffer); a sequence that goes back is a driver that restarted.
+                if seq > expected {
+                    let lost = seq - expected;
+                    c.seq_lost.add(lost);
+                    if let Some(suppressed) = lost_log.allow(now) {
+                        tracing::warn!(
+                            source = %name,
+                            lost,
+                            suppressed,
+                            "IMU samples lost before navd (gap in the driver's sequence numbers)"
+                        );
+                    }
+                }
             }
             last_seq = Some(seq);
         }

@@ -57,8 +57,10 @@ pub struct IngestCounters {
     pub queue_full: Counter,
     /// Largest queue fill seen.
     pub queue_high_water: Counter,
-    /// Gaps in the driver's sequence numbers (samples lost before navd).
+    /// Breaks in the driver's sequence numbers (samples lost, or a restarted driver).
     pub seq_gaps: Counter,
+    /// Samples lost before navd: the sum of the forward jumps of the sequence numbers.
+    pub seq_lost: Counter,
     /// Arrival time of the last sample (ns, `CLOCK_MONOTONIC`; 0 before the first).
     pub last_arrival_ns: AtomicI64,
 }

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::Ordering;
 
-use crate::ipc::abi::{LAYOUT_VERSION, NavStatus, health_flags};
+use crate::ipc::abi::{NavStatus, STATUS_LAYOUT_VERSION, health_flags};
 
 use super::clock::monotonic_ns;
 use super::pipeline::Pipeline;
@@ -20,6 +20,7 @@ pub struct StatusBuilder {
     prev_published: u64,
     prev_queue_full: u64,
     prev_late: u64,
+    prev_lost_samples: u64,
     prev_gnss_pos: (u64, f64),
     prev_gnss_vel: (u64, f64),
     summary: Option<FilterSummary>,
@@ -40,6 +41,7 @@ impl StatusBuilder {
             prev_published: 0,
             prev_queue_full: 0,
             prev_late: 0,
+            prev_lost_samples: 0,
             prev_gnss_pos: (0, 0.0),
             prev_gnss_vel: (0, 0.0),
             summary: None,
@@ -87,7 +89,11 @@ impl StatusBuilder {
         if lost {
             health |= health_flags::IMU_LOST;
         }
-        if queue_full > self.prev_queue_full || late > self.prev_late {
+        let lost_samples = s.ingest.seq_lost.get();
+        if queue_full > self.prev_queue_full
+            || late > self.prev_late
+            || lost_samples > self.prev_lost_samples
+        {
             health |= health_flags::DEGRADED;
         }
         let period_nis = |c: &crate::filter::aiding::UpdateCounts, prev: &mut (u64, f64)| {
@@ -108,7 +114,7 @@ impl StatusBuilder {
             ]
         };
         let status = NavStatus {
-            layout_version: LAYOUT_VERSION,
+            layout_version: STATUS_LAYOUT_VERSION,
             health,
             seq: self.seq,
             t_status_ns: now,
@@ -145,6 +151,7 @@ impl StatusBuilder {
             } else {
                 (now - last_arrival) as f64 * 1e-9
             },
+            imu_lost_samples: lost_samples,
         };
         self.seq += 1;
         self.prev_ns = now;
@@ -153,6 +160,7 @@ impl StatusBuilder {
         self.prev_published = published;
         self.prev_queue_full = queue_full;
         self.prev_late = late;
+        self.prev_lost_samples = lost_samples;
         status
     }
 }
@@ -164,11 +172,13 @@ pub fn status_line(s: &NavStatus) -> String {
         .copied()
         .unwrap_or("?");
     format!(
-        "{phase}; IMU {:.0} Hz, GNSS {:.1} Hz, {} solutions; drops {}; own p50 {:.1} p99 {:.1} us",
+        "{phase}; IMU {:.0} Hz, GNSS {:.1} Hz, {} solutions; drops {}, IMU lost before navd {}; \
+         own p50 {:.1} p99 {:.1} us",
         s.imu_rate_hz,
         s.gnss_rate_hz,
         s.solutions_published,
         s.imu_queue_full + s.record_queue_full,
+        s.imu_lost_samples,
         s.mech_latency.p50_ns as f64 * 1e-3,
         s.mech_latency.p99_ns as f64 * 1e-3
     )

@@ -5,9 +5,10 @@
 //! explicit padding fields, so that its layout is the same for every compiler and language.
 //! Other languages match a service on the **type name** (`#[type_name]`) and on the size and
 //! alignment only: the layout is ours to keep stable. Each message starts with
-//! `layout_version` ([`LAYOUT_VERSION`]); a change of any field's offset, type or meaning
-//! increments it (and the type name carries it, `..._v1`), and `tests/ipc_layout.rs` pins every
-//! offset.
+//! `layout_version` (the message type's own version: [`LAYOUT_VERSION`] for the IMU, GNSS and
+//! solution messages, [`STATUS_LAYOUT_VERSION`] for the status); a change of any field's
+//! offset, type or meaning, or a field added, increments it (and the type name carries it,
+//! `..._v1`), and `tests/ipc_layout.rs` pins every offset.
 //!
 //! Conventions (as everywhere in navd): SI units and radians, the unit in every field name;
 //! body axes forward-right-down, NED navigation axes; `q_b_n` rotates body vectors to NED
@@ -16,8 +17,12 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Version of the layouts in this module.
+/// Version of the layouts of [`ImuSampleMsg`], [`GnssFixMsg`], [`NavSolution`] and
+/// [`LatencyPercentiles`].
 pub const LAYOUT_VERSION: u32 = 1;
+
+/// Version of the [`NavStatus`] layout (2: `imu_lost_samples` appended).
+pub const STATUS_LAYOUT_VERSION: u32 = 2;
 
 /// What an [`ImuSampleMsg`] carries.
 pub mod imu_kind {
@@ -186,7 +191,8 @@ pub mod health_flags {
     pub const ALIGNED: u32 = 1 << 2;
     /// The IMU source fell silent.
     pub const IMU_LOST: u32 = 1 << 3;
-    /// A queue overflowed or corrections arrived late in the last second.
+    /// In the last second a queue overflowed, IMU samples were lost before navd
+    /// (`imu_lost_samples`) or corrections arrived late.
     pub const DEGRADED: u32 = 1 << 4;
 }
 
@@ -212,9 +218,9 @@ pub struct LatencyPercentiles {
 /// Daemon health, once per second (service `navd/status`).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("navd::NavStatus_v1")]
+#[type_name("navd::NavStatus_v2")]
 pub struct NavStatus {
-    /// [`LAYOUT_VERSION`].
+    /// [`STATUS_LAYOUT_VERSION`].
     pub layout_version: u32,
     /// [`health_flags`] bits.
     pub health: u32,
@@ -284,4 +290,9 @@ pub struct NavStatus {
     pub arrival_to_publish: LatencyPercentiles,
     /// Time since the last IMU sample arrived (s).
     pub imu_silence_s: f64,
+    /// IMU samples lost before navd received them, since start: the gaps in the driver's
+    /// sequence numbers (`ImuSampleMsg::seq`), e.g. an iceoryx2 subscriber buffer that
+    /// overflowed while the driver sent a burst. A sequence that restarts (a driver restarted)
+    /// counts nothing.
+    pub imu_lost_samples: u64,
 }

@@ -8,8 +8,8 @@
 use nalgebra::Vector3;
 
 use super::abi::{
-    GnssFixMsg, ImuSampleMsg, LAYOUT_VERSION, LatencyPercentiles, NavSolution, NavStatus, imu_kind,
-    solution_flags,
+    GnssFixMsg, ImuSampleMsg, LAYOUT_VERSION, LatencyPercentiles, NavSolution, NavStatus,
+    STATUS_LAYOUT_VERSION, imu_kind, solution_flags,
 };
 use crate::daemon::clock::ns_to_s;
 use crate::daemon::source::{GpsTime, ImuInput};
@@ -173,11 +173,11 @@ impl NavSolution {
 }
 
 impl NavStatus {
-    /// A status with [`LAYOUT_VERSION`], every count and flag 0, every float `NaN` (rates,
+    /// A status with [`STATUS_LAYOUT_VERSION`], every count and flag 0, every float `NaN` (rates,
     /// NIS, observability, silence), latencies empty. Fill in what is known.
     pub fn empty() -> Self {
         Self {
-            layout_version: LAYOUT_VERSION,
+            layout_version: STATUS_LAYOUT_VERSION,
             health: 0,
             seq: 0,
             t_status_ns: 0,
@@ -210,6 +210,7 @@ impl NavStatus {
             mech_latency: LatencyPercentiles::default(),
             arrival_to_publish: LatencyPercentiles::default(),
             imu_silence_s: f64::NAN,
+            imu_lost_samples: 0,
         }
     }
 }

@@ -70,6 +70,6 @@ pub fn rust_layouts() -> Vec<Layout> {
             solutions_published, solutions_failed, gnss_received, gnss_invalid,
             updates_accepted, updates_rejected, measurements_too_old, reacquisitions,
             gnss_pos_mean_nis, gnss_vel_mean_nis, observability, mech_latency,
-            arrival_to_publish, imu_silence_s),
+            arrival_to_publish, imu_silence_s, imu_lost_samples),
     ]
 }

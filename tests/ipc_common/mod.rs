@@ -79,7 +79,7 @@ pub fn status(seq: u64) -> NavStatus {
     }
     obs[20] = f64::NAN;
     NavStatus {
-        layout_version: navd::ipc::abi::LAYOUT_VERSION,
+        layout_version: navd::ipc::abi::STATUS_LAYOUT_VERSION,
         health: 0b10111,
         seq,
         t_status_ns: 7_000_000_000 + seq as i64,
@@ -112,5 +112,6 @@ pub fn status(seq: u64) -> NavStatus {
         mech_latency: lat(100),
         arrival_to_publish: lat(200),
         imu_silence_s: 0.004_5 + k,
+        imu_lost_samples: 50 + seq,
     }
 }

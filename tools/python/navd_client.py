@@ -36,6 +36,8 @@ import sys
 import time
 
 LAYOUT_VERSION = 1
+# NavStatus has a version of its own (2: imu_lost_samples appended).
+STATUS_LAYOUT_VERSION = 2
 DEFAULT_PREFIX = "navd"
 # Borrowed samples per subscriber (Rust: SUBSCRIBER_MAX_BORROWED).
 SUBSCRIBER_MAX_BORROWED = 2
@@ -156,7 +158,7 @@ class LatencyPercentiles(_Message):
 class NavStatus(_Message):
     """Daemon health, once per second (``<prefix>/status``)."""
 
-    _type_name = "navd::NavStatus_v1"
+    _type_name = "navd::NavStatus_v2"
     _fields_ = [
         ("layout_version", u32),
         ("health", u32),
@@ -191,6 +193,7 @@ class NavStatus(_Message):
         ("mech_latency", LatencyPercentiles),
         ("arrival_to_publish", LatencyPercentiles),
         ("imu_silence_s", f64),
+        ("imu_lost_samples", u64),
     ]
 
 
@@ -435,9 +438,10 @@ def solution_line(s):
 def status_line(s):
     """A compact human-readable status line."""
     return ("status #%d up %.1f s health %s %s rates imu %.1f gnss %.2f solution %.1f Hz "
-            "queue full %d solutions %d failed %d arrival->publish p99 %.1f us" % (
+            "queue full %d lost %d solutions %d failed %d arrival->publish p99 %.1f us" % (
                 s.seq, s.uptime_s, flag_words(s.health, HEALTH_FLAGS), phase_name(s.phase),
                 s.imu_rate_hz, s.gnss_rate_hz, s.solution_rate_hz, s.imu_queue_full,
+                s.imu_lost_samples,
                 s.solutions_published, s.solutions_failed, s.arrival_to_publish.p99_ns * 1e-3))
 
 
