@@ -86,12 +86,15 @@ proptest! {
         }
         let mut epochs = Vec::new();
         let dt = 0.01;
+        // GNSS fixes handed to the filter (a fix that arrives after the run never is).
+        let mut handed_gnss = 0;
         for i in 1..=1200 {
             let t = i as f64 * dt;
             pending.retain(|a| {
                 // A NaN arrival is handed over at once (the filter must reject it).
                 let due = a.t_arrival().partial_cmp(&t) != Some(std::cmp::Ordering::Greater);
                 if due {
+                    handed_gnss += usize::from(matches!(a, Aid::Gnss(_)));
                     nav.push_aid(*a);
                 }
                 !due
@@ -114,7 +117,9 @@ proptest! {
         }
         let st = nav.stats();
         let used = st.gnss_pos.accepted + st.gnss_pos.rejected;
-        prop_assert!(used + st.invalid + st.too_old >= 1);
+        if handed_gnss > 0 {
+            prop_assert!(used + st.invalid + st.too_old >= 1);
+        }
     }
 }
 
