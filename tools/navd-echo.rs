@@ -29,7 +29,7 @@ use clap::{Parser, ValueEnum};
 use iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSetBuilder, ipc};
 use navd::daemon::clock::monotonic_ns;
 use navd::formats::solution::SolutionWriter;
-use navd::ipc::abi::{LatencyPercentiles, NavSolution, NavStatus};
+use navd::ipc::abi::{NavSolution, NavStatus};
 use navd::ipc::describe::{FlagWords, percentiles_us, phase_name};
 use navd::ipc::{IpcSettings, NavdNode, SolutionSubscriber, StatusSubscriber};
 use navd::units::rad_to_deg;
@@ -205,10 +205,6 @@ fn solution_line(s: &NavSolution, t_recv_ns: i64) -> String {
     )
 }
 
-fn percentiles(l: &LatencyPercentiles) -> String {
-    percentiles_us(l)
-}
-
 /// One status line: health in words, rates, totals and drops, latency percentiles.
 fn status_line(s: &NavStatus) -> String {
     let [nf, range, order, gap] = s.imu_rejected;
@@ -244,8 +240,8 @@ fn status_line(s: &NavStatus) -> String {
         s.gnss_pos_mean_nis,
         s.gnss_vel_mean_nis,
         s.imu_silence_s,
-        percentiles(&s.arrival_to_publish),
-        percentiles(&s.mech_latency),
+        percentiles_us(&s.arrival_to_publish),
+        percentiles_us(&s.mech_latency),
     )
 }
 
