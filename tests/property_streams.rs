@@ -235,8 +235,9 @@ fn check_published(rec: &EpochRecord, view: &FilterView) -> Result<(), TestCaseE
         t_arrival_ns: 0,
         t_send_ns: 0,
         gps: GpsTime::UNKNOWN,
+        rejected_imu_samples: 0,
     };
-    let s = solution(rec, view, &meta, 0, 0);
+    let s = solution(rec, view, &meta, 0);
     prop_assert!(rec.raw.dt > 0.0 && rec.raw.dt.is_finite(), "{:?}", rec.raw);
     if rec.nav_valid {
         prop_assert!(finite(&[s.lat_rad, s.lon_rad, s.h_m]), "{s:?}");

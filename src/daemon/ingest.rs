@@ -51,6 +51,7 @@ pub fn run(
     let mut full_log = LogLimiter::new(3, 1.0);
     let mut lost_log = LogLimiter::new(3, 1.0);
     let mut last_seq: Option<u64> = None;
+    let mut rejected_total = 0u64;
     let c = &shared.ingest;
     c.last_arrival_ns.store(monotonic_ns(), Ordering::Relaxed);
     shared
@@ -111,6 +112,7 @@ pub fn run(
                     SampleError::GapTooLong { .. } => 3,
                 };
                 c.rejected[k].add(1);
+                rejected_total += 1;
                 if let Some(suppressed) = reject_log.allow(now) {
                     tracing::warn!(source = %name, suppressed, "IMU sample rejected: {e}");
                 }
@@ -123,6 +125,7 @@ pub fn run(
                 t_arrival_ns: now,
                 t_send_ns: input.t_send_ns,
                 gps: input.gps,
+                rejected_imu_samples: rejected_total,
             },
         };
         let mut item = Some(item);

@@ -2,14 +2,17 @@
 //! their epochs (never waiting for them), integrates, hands the epoch record to the aiding
 //! thread and publishes the solution.
 //!
-//! Per sample, in order: take the corrections and the filter view that have arrived (two
-//! lock-free queues, no waiting); [`Nominal::step`] (sensor-error removal, mechanization, due
-//! corrections); push the record to the aiding thread (a full queue drops it and counts);
-//! build and publish the solution every `solution_every` samples; record the own-work latency
-//! (pop to publish: until the solution is delivered to the subscribers) and the
-//! arrival-to-publish latency; then wake blocked consumers (the event notification, a system
-//! call, outside both measurements). Nothing here allocates, locks or makes
-//! a system call except the publish: the aiding thread is not woken per record (it runs every
+//! Per sample, in order, on the path from pop to publish: take the corrections that have
+//! arrived (a lock-free queue, no waiting); [`Nominal::step`] (sensor-error removal,
+//! mechanization, due corrections); build and publish the solution every `solution_every`
+//! samples. Then, off that path: record the own-work latency (pop to publish: until the
+//! solution is delivered to the subscribers) and the arrival-to-publish latency; wake blocked
+//! consumers (the event notification, a system call); push the record to the aiding thread
+//! (a full queue drops it and counts); take the latest filter view, which the next solutions
+//! carry. The record and the view wait until after the publish because nobody waits for them
+//! within a sample: the aiding thread takes records every aiding period, and a view is already
+//! milliseconds old when it arrives. Nothing here allocates, locks or makes a system call
+//! except the publish and the wake: the aiding thread is not woken per record (it runs every
 //! aiding period, or at once when the record queue is half full).
 //!
 //! Silence: while the queue is empty the thread waits at most until the IMU's silence limit
@@ -67,7 +70,7 @@ pub fn run(
     let mut last: Option<NavSolution> = None;
     let mut lost_announced = false;
     let mut last_hand_over = monotonic_ns();
-    let total_rejected = |s: &Shared| s.ingest.rejected.iter().map(|r| r.get()).sum::<u64>();
+    let mut epochs = 0u64;
     loop {
         let ready = || {
             !shared.imu_queue.is_empty()
@@ -85,10 +88,25 @@ pub fn run(
             while let Some(corr) = shared.correction_queue.pop() {
                 nominal.push_correction(corr);
             }
-            while let Some(v) = shared.view_queue.pop() {
-                view = v;
-            }
             let rec = nominal.step(&s.inc);
+            epochs += 1;
+            if epochs % shared.solution_every.load(Ordering::Relaxed) == 0 {
+                let mut sol = solution(&rec, &view, &s.meta, 0);
+                sol.seq = seq;
+                seq += 1;
+                sol.t_publish_ns = monotonic_ns();
+                let sent = sink.publish(&sol);
+                let t1 = monotonic_ns();
+                latency.own.record(t1 - t0);
+                latency.arrival.record(t1 - s.meta.t_arrival_ns);
+                sink.wake();
+                if sent {
+                    c.published.add(1);
+                } else {
+                    c.publish_failed.add(1);
+                }
+                last = Some(sol);
+            }
             match shared.record_queue.push(rec) {
                 Ok(()) => {
                     let len = shared.record_queue.len();
@@ -101,25 +119,10 @@ pub fn run(
                 }
                 Err(_) => c.record_queue_full.add(1),
             }
-            c.epochs.add(1);
-            let every = shared.solution_every.load(Ordering::Relaxed);
-            if c.epochs.get() % every == 0 {
-                let mut sol = solution(&rec, &view, &s.meta, 0, total_rejected(&shared));
-                sol.seq = seq;
-                seq += 1;
-                sol.t_publish_ns = monotonic_ns();
-                let sent = sink.publish(&sol);
-                let t1 = monotonic_ns();
-                sink.wake();
-                if sent {
-                    c.published.add(1);
-                } else {
-                    c.publish_failed.add(1);
-                }
-                last = Some(sol);
-                latency.own.record(t1 - t0);
-                latency.arrival.record(t1 - s.meta.t_arrival_ns);
+            while let Some(v) = shared.view_queue.pop() {
+                view = v;
             }
+            c.epochs.set(epochs);
             let ns = nominal.stats();
             c.corrections_applied.set(ns.applied);
             c.corrections_late.set(ns.late);

@@ -1,9 +1,14 @@
 //! What the daemon's threads share: flags and counters (atomics, each written by one thread
 //! and read by the main thread for the status), and the lock-free queues between them.
+//!
+//! Each thread's counters sit on cache lines of their own ([`CachePadded`]): the ingest
+//! thread writes its counters for every sample and the mechanization thread its own, and on
+//! one line the two would take the line from each other at every sample (false sharing).
 
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 
 use crossbeam_queue::ArrayQueue;
+use crossbeam_utils::CachePadded;
 
 use crate::filter::aiding::AidingStats;
 use crate::filter::records::{Correction, EpochRecord};
@@ -140,12 +145,12 @@ pub struct Shared {
     pub mech_done: AtomicBool,
     /// Publish every this many epochs (changeable at run time).
     pub solution_every: AtomicU64,
-    /// Ingest counters.
-    pub ingest: IngestCounters,
-    /// Mechanization counters.
-    pub mech: MechCounters,
-    /// Aiding counters.
-    pub aiding: AidingCounters,
+    /// Ingest counters (written by the ingest thread only).
+    pub ingest: CachePadded<IngestCounters>,
+    /// Mechanization counters (written by the mechanization thread only).
+    pub mech: CachePadded<MechCounters>,
+    /// Aiding counters (written by the aiding thread only).
+    pub aiding: CachePadded<AidingCounters>,
     /// Ingest -> mechanization.
     pub imu_queue: ArrayQueue<QueuedSample>,
     /// Mechanization -> aiding.
@@ -168,9 +173,9 @@ impl Shared {
             imu_ended: AtomicBool::new(false),
             mech_done: AtomicBool::new(false),
             solution_every: AtomicU64::new(solution_every.max(1)),
-            ingest: IngestCounters::default(),
-            mech: MechCounters::default(),
-            aiding: AidingCounters::default(),
+            ingest: CachePadded::default(),
+            mech: CachePadded::default(),
+            aiding: CachePadded::default(),
             imu_queue: ArrayQueue::new(imu.max(2)),
             record_queue: ArrayQueue::new(records.max(2)),
             correction_queue: ArrayQueue::new(corrections.max(2)),

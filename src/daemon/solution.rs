@@ -82,18 +82,20 @@ pub struct SampleMeta {
     pub t_send_ns: i64,
     /// GPS time of the sample.
     pub gps: GpsTime,
+    /// IMU samples the ingest thread had rejected before this one (the solution's
+    /// `rejected_imu_samples`; it travels with the sample so that the mechanization thread
+    /// does not read the ingest thread's counters).
+    pub rejected_imu_samples: u64,
 }
 
 /// Builds the solution of `rec` (without `seq` and `t_publish_ns`, which the publisher sets).
 ///
-/// `flags_extra` is ORed into the flags (e.g. [`solution_flags::IMU_LOST`]);
-/// `rejected_imu_samples` is the ingest count.
+/// `flags_extra` is ORed into the flags (e.g. [`solution_flags::IMU_LOST`]).
 pub fn solution(
     rec: &EpochRecord,
     view: &FilterView,
     meta: &SampleMeta,
     flags_extra: u32,
-    rejected_imu_samples: u64,
 ) -> NavSolution {
     let s = &rec.state;
     let q = s.q_b_n.quaternion();
@@ -147,6 +149,6 @@ pub fn solution(
         sigma_att_n_rad: view.sigma_att_n_rad,
         coasting_s,
         rejected_measurements: view.rejected_total,
-        rejected_imu_samples,
+        rejected_imu_samples: meta.rejected_imu_samples,
     }
 }

@@ -110,6 +110,7 @@ pub fn run_aided_solutions<W: std::io::Write>(
         t_arrival_ns: 0,
         t_send_ns: 0,
         gps: crate::daemon::source::GpsTime::UNKNOWN,
+        rejected_imu_samples: 0,
     };
     let (epochs, rejects) = drive(
         nav,
@@ -125,7 +126,7 @@ pub fn run_aided_solutions<W: std::io::Write>(
                 view = FilterView::of(e);
             }
             epochs_buf.clear();
-            let mut s = solution(rec, &view, &meta, 0, 0);
+            let mut s = solution(rec, &view, &meta, 0);
             s.seq = seq;
             seq += 1;
             out.write(&s)?;
