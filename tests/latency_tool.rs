@@ -54,6 +54,14 @@ fn both_chains_deliver_every_sample_and_report_ordered_percentiles() {
         let p: Vec<u64> = keys.iter().map(|k| c[k].as_u64().unwrap()).collect();
         assert!(p[0] > 0, "{chain}: {p:?}");
         assert!(p.windows(2).all(|w| w[0] <= w[1]), "{chain}: {p:?}");
+        // The middle process's own work: one measurement per solution it made (navd's from
+        // its stop line, the forwarder's from its report), ordered percentiles.
+        let own = &c["own_work"];
+        assert_eq!(own["count"], c["expected"], "{chain}: {own}");
+        let keys = ["p50_ns", "p90_ns", "p99_ns", "p999_ns", "max_ns"];
+        let o: Vec<u64> = keys.iter().map(|k| own[k].as_u64().unwrap()).collect();
+        assert!(o[0] > 0, "{chain}: {o:?}");
+        assert!(o.windows(2).all(|w| w[0] <= w[1]), "{chain}: {o:?}");
     }
     // The comparison is the two chains' numbers combined.
     let n50 = doc["navd"]["p50_ns"].as_i64().unwrap();
@@ -66,6 +74,13 @@ fn both_chains_deliver_every_sample_and_report_ordered_percentiles() {
         assert!(
             stdout.lines().any(|l| l.starts_with(row)),
             "no {row} row:\n{stdout}"
+        );
+    }
+    let own_rows = stdout.split("own work per sample").nth(1).unwrap_or("");
+    for row in ["navd", "baseline"] {
+        assert!(
+            own_rows.lines().any(|l| l.starts_with(row)),
+            "no own-work {row} row:\n{stdout}"
         );
     }
     let head = std::fs::read(&png).unwrap();

@@ -179,6 +179,9 @@ enum Cmd {
         /// Create this file once ready.
         #[arg(long)]
         ready_file: Option<PathBuf>,
+        /// Write the forwarder's report (JSON) here.
+        #[arg(long)]
+        report: PathBuf,
     },
     /// (helper) Receive <prefix>/solution and record the latencies.
     Consumer {
@@ -262,15 +265,17 @@ fn helper(cmd: &Cmd) -> Result<()> {
             wait,
             sched: s,
             ready_file,
+            report,
         } => {
             sched::apply("forwarder", s.cpu, s.rt_priority);
-            let n = hops::forwarder::run(
+            let r = hops::forwarder::run(
                 &run_settings(prefix, *buffer),
                 wait.hop_wait(),
                 ready_file.as_deref(),
                 &stop,
             )?;
-            eprintln!("forwarder: forwarded {n} samples");
+            write_json(report, &r)?;
+            eprintln!("forwarder: forwarded {} samples", r.forwarded);
         }
         Cmd::Consumer {
             prefix,

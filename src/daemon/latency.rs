@@ -121,8 +121,9 @@ impl Reader {
     }
 }
 
-/// The percentiles of `h` (all zero when it is empty).
-fn percentiles(h: &Histogram<u64>) -> LatencyPercentiles {
+/// The percentiles of `h` (all zero when it is empty), as the status and the stop line give
+/// them.
+pub fn percentiles(h: &Histogram<u64>) -> LatencyPercentiles {
     if h.is_empty() {
         return LatencyPercentiles::default();
     }

@@ -71,6 +71,10 @@ fn notify(states: &[NotifyState]) {
     }
 }
 
+/// What precedes the run's own-work percentiles (pop to publish,
+/// [`percentiles_us`]) in the line navd logs when it stops; `navd-latency` reads them there.
+pub const RUN_OWN_WORK_TAG: &str = "over the run: own work (pop to publish) ";
+
 /// Runs until a signal, the end of the input or a failure; then stops the pipeline.
 ///
 /// `reload` is called on SIGHUP. `period` is the status period.
@@ -148,7 +152,7 @@ pub fn supervise(
         status_line(&s)
     );
     tracing::info!(
-        "over the run: own work (pop to publish) {}; IMU arrival to publish {}",
+        "{RUN_OWN_WORK_TAG}{}; IMU arrival to publish {}",
         percentiles_us(&pipeline.mech_latency.run_total()),
         percentiles_us(&pipeline.arrival_latency.run_total())
     );

@@ -15,11 +15,12 @@ use std::time::Duration;
 use hdrhistogram::Histogram;
 
 use super::hops::consumer::ConsumerReport;
+use super::hops::forwarder::ForwarderReport;
 use super::hops::producer::ProducerReport;
 use super::hops::read_json;
 use super::navd_config::{NavdThreads, navd_config};
 use super::process::Proc;
-use super::summary::decode_histogram;
+use super::summary::{OwnWork, decode_histogram};
 use super::{BenchError, ChainSummary, HopWait, run_settings};
 
 /// The executables of a run.
@@ -191,6 +192,10 @@ pub fn run_chain(
             wait_args(&mut args, opts.wait);
             sched_args(&mut args, opts.cpu_navd, opts.rt_priority);
             args.extend([OsString::from("--ready-file"), ready.clone().into()]);
+            args.extend([
+                OsString::from("--report"),
+                dir.join("forwarder.json").into(),
+            ]);
             let mut p = Proc::spawn(
                 "forwarder",
                 bench,
@@ -267,13 +272,20 @@ pub fn run_chain(
     let expected = producer
         .sent
         .saturating_sub(middle.samples_without_solution());
-    let summary = ChainSummary::new(
+    let mut summary = ChainSummary::new(
         &histogram,
         producer.sent,
         expected,
         consumer.received,
         consumer.seq_missing,
     );
+    summary.own_work = match middle {
+        Middle::Navd => OwnWork::from_navd_log(&mid.log_text()),
+        Middle::Forwarder => {
+            let r: ForwarderReport = read_json(&dir.join("forwarder.json"))?;
+            Some(r.own_work)
+        }
+    };
     Ok(ChainResult {
         middle,
         summary,

@@ -2,9 +2,11 @@
 //!
 //! JSON keys: `parameters` (the run's options), `navd` and `baseline` (each [`ChainSummary`]:
 //! `count`, `drops`, `seq_gaps`, `sent`, `expected`, `received`, `p50_ns`, `p90_ns`,
-//! `p99_ns`, `p999_ns`, `p9999_ns`, `max_ns`), `difference` (navd minus baseline, ns, keys
-//! as the percentiles) and `ratio` (navd over baseline: `p50` ... `max`); a chain not run
-//! and the comparison without both chains are `null`.
+//! `p99_ns`, `p999_ns`, `p9999_ns`, `max_ns`, and `own_work`: the middle process's own work
+//! per sample, `count`, `p50_ns`, `p90_ns`, `p99_ns`, `p999_ns`, `max_ns`, or `null`),
+//! `difference` (navd minus baseline, ns, keys as the percentiles) and `ratio` (navd over
+//! baseline: `p50` ... `max`); a chain not run and the comparison without both chains are
+//! `null`.
 
 use serde::Serialize;
 
@@ -132,6 +134,24 @@ impl Document {
                 t.push_str(&format!(" {:>9}", format!("{x:.2}")));
             }
             t.push('\n');
+        }
+        let own: Vec<_> = [("navd", &self.navd), ("baseline", &self.baseline)]
+            .into_iter()
+            .filter_map(|(name, s)| Some((name, s.as_ref()?.own_work?)))
+            .collect();
+        if !own.is_empty() {
+            t.push_str(&format!(
+                "\nown work per sample (navd: pop to publish; baseline: received to sent)\n\
+                 {:<10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
+                "us", "p50", "p90", "p99", "p99.9", "max", "count"
+            ));
+            for (name, o) in own {
+                t.push_str(&format!("{name:<10}"));
+                for x in [o.p50_ns, o.p90_ns, o.p99_ns, o.p999_ns, o.max_ns] {
+                    t.push_str(&format!(" {:>9}", us(x as f64)));
+                }
+                t.push_str(&format!(" {:>9}\n", o.count));
+            }
         }
         t
     }

@@ -6,6 +6,9 @@ use hdrhistogram::Histogram;
 use hdrhistogram::serialization::{Deserializer, Serializer, V2Serializer};
 use serde::{Deserialize, Serialize};
 
+use crate::daemon::supervisor::RUN_OWN_WORK_TAG as NAVD_OWN_WORK_TAG;
+use crate::ipc::abi::LatencyPercentiles;
+
 /// Percentiles of a latency distribution (ns).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Percentiles {
@@ -84,6 +87,67 @@ pub struct ChainSummary {
     /// The latency percentiles (after the warm-up).
     #[serde(flatten)]
     pub percentiles: Percentiles,
+    /// The middle process's own work per sample over its whole run (`null` where it gave
+    /// none): navd's pop to publish, the forwarder's sample received to solution sent.
+    pub own_work: Option<OwnWork>,
+}
+
+/// Own work per sample of the middle process (ns), as navd measures it: from the input in
+/// hand to the solution delivered to the subscribers, the sample loaned beforehand and the
+/// consumers woken afterwards. Percentiles are HdrHistogram's `value_at_quantile` (3
+/// significant digits) over every sample of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct OwnWork {
+    pub count: u64,
+    pub p50_ns: u64,
+    pub p90_ns: u64,
+    pub p99_ns: u64,
+    pub p999_ns: u64,
+    pub max_ns: u64,
+}
+
+impl From<LatencyPercentiles> for OwnWork {
+    fn from(l: LatencyPercentiles) -> Self {
+        Self {
+            count: l.count,
+            p50_ns: l.p50_ns,
+            p90_ns: l.p90_ns,
+            p99_ns: l.p99_ns,
+            p999_ns: l.p999_ns,
+            max_ns: l.max_ns,
+        }
+    }
+}
+
+impl OwnWork {
+    /// navd's own work from its log: the `over the run:` line it writes when it stops,
+    /// `p50 A p90 B p99 C p99.9 D max E us (n N)` ([`crate::ipc::describe::percentiles_us`],
+    /// microseconds to 0.1). `None` without such a line or where it does not parse.
+    pub fn from_navd_log(log: &str) -> Option<Self> {
+        let line = log.lines().rev().find(|l| l.contains(NAVD_OWN_WORK_TAG))?;
+        let rest = &line[line.find(NAVD_OWN_WORK_TAG)? + NAVD_OWN_WORK_TAG.len()..];
+        let mut t = rest.split_whitespace();
+        let mut us = |name: &str| -> Option<u64> {
+            (t.next()? == name).then_some(())?;
+            let v: f64 = t.next()?.parse().ok()?;
+            (v.is_finite() && v >= 0.0).then(|| (v * 1e3).round() as u64)
+        };
+        let (p50_ns, p90_ns, p99_ns, p999_ns, max_ns) =
+            (us("p50")?, us("p90")?, us("p99")?, us("p99.9")?, us("max")?);
+        (t.next()? == "us").then_some(())?;
+        let count = t.next()?.strip_prefix("(n")?;
+        let count = if count.is_empty() { t.next()? } else { count };
+        let count = count.trim_end_matches([')', ';']).parse().ok()?;
+        Some(Self {
+            count,
+            p50_ns,
+            p90_ns,
+            p99_ns,
+            p999_ns,
+            max_ns,
+        })
+    }
 }
 
 impl ChainSummary {
@@ -98,6 +162,7 @@ impl ChainSummary {
             expected,
             received,
             percentiles: Percentiles::of(h),
+            own_work: None,
         }
     }
 }
@@ -217,6 +282,34 @@ mod tests {
         assert!(h.equivalent(p.max_ns, 10_000_000));
         assert!(p.values().windows(2).all(|w| w[0] <= w[1]));
         assert_eq!(Percentiles::of(&new_histogram()).values(), [0; 6]);
+    }
+
+    #[test]
+    fn navd_own_work_is_read_back_from_its_stop_line() {
+        // The line as navd's supervisor writes it, values to 0.1 us as printed.
+        let own = LatencyPercentiles {
+            count: 599_999,
+            p50_ns: 1_400,
+            p90_ns: 4_900,
+            p99_ns: 9_700,
+            p999_ns: 14_700,
+            max_ns: 688_600,
+        };
+        let arrival = LatencyPercentiles {
+            count: 7,
+            ..Default::default()
+        };
+        let log = format!(
+            "2026-12-19T02:14:08Z  INFO navd::daemon::supervisor: stopped: running\n\
+             2026-12-19T02:14:08Z  INFO navd::daemon::supervisor: {NAVD_OWN_WORK_TAG}{}; \
+             IMU arrival to publish {}\n",
+            crate::ipc::describe::percentiles_us(&own),
+            crate::ipc::describe::percentiles_us(&arrival)
+        );
+        assert_eq!(OwnWork::from_navd_log(&log), Some(OwnWork::from(own)));
+        assert_eq!(OwnWork::from_navd_log("navd running\n"), None);
+        let cut = log.replace(" max 688.6", "");
+        assert_eq!(OwnWork::from_navd_log(&cut), None);
     }
 
     #[test]

@@ -3,14 +3,24 @@
 //! the sample's `seq`, `t_meas_ns` and `t_send_ns` copied, its own arrival and publish times,
 //! and every other field zero. No navigation: what remains is the cost of the two iceoryx2
 //! hops, the wake-ups and the copies, which the navd chain pays as well.
+//!
+//! It publishes the way navd's mechanization thread does: the sample is loaned after the
+//! previous publish, written and sent, and the consumers are woken afterwards. Its own work
+//! per sample (sample received to solution sent, the counterpart of navd's pop to publish)
+//! goes into its report: the least an iceoryx2 hop in navd's place costs on the machine.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use serde::{Deserialize, Serialize};
+
 use super::{SLICE, mark_ready};
 use crate::daemon::clock::monotonic_ns;
+use crate::daemon::latency::percentiles;
 use crate::ipc::abi::{ImuSampleMsg, LAYOUT_VERSION, NavSolution};
 use crate::ipc::{ImuSubscriber, IpcSettings, NavdNode, SolutionPublisher};
+use crate::latency_bench::record::new_histogram;
+use crate::latency_bench::summary::OwnWork;
 use crate::latency_bench::{BenchError, HopWait};
 
 /// The solution the forwarder publishes for `msg`, received at `t_arrival_ns`
@@ -46,14 +56,22 @@ pub fn forwarded(msg: &ImuSampleMsg, t_arrival_ns: i64) -> NavSolution {
     }
 }
 
-/// Forwards until `stop` is set; returns the number of solutions published. Creates
-/// `ready_file` once both ports exist.
+/// What the forwarder did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ForwarderReport {
+    /// Solutions published.
+    pub forwarded: u64,
+    /// Sample received to solution sent, every sample.
+    pub own_work: OwnWork,
+}
+
+/// Forwards until `stop` is set. Creates `ready_file` once both ports exist.
 pub fn run(
     settings: &IpcSettings,
     wait: HopWait,
     ready_file: Option<&Path>,
     stop: &AtomicBool,
-) -> Result<u64, BenchError> {
+) -> Result<ForwarderReport, BenchError> {
     let node = NavdNode::new(settings, "navd-latency-forwarder")?;
     let subscriber = ImuSubscriber::new(&node)?;
     let publisher = SolutionPublisher::new(&node)?;
@@ -62,14 +80,27 @@ pub fn run(
     }
     let mode = wait.ipc_mode();
     let mut forwarded_n = 0u64;
+    let mut own = new_histogram();
+    let mut next = publisher.loan().ok();
     while !stop.load(Ordering::Relaxed) {
         if let Some(msg) = subscriber.receive(mode, SLICE)? {
-            let sol = forwarded(&msg, monotonic_ns());
-            publisher.publish_stamped(&sol)?;
+            let t0 = monotonic_ns();
+            let mut sol = forwarded(&msg, t0);
+            sol.t_publish_ns = monotonic_ns();
+            match next.take() {
+                Some(loan) => publisher.send_loaned(loan, &sol)?,
+                None => publisher.send_only(&sol)?,
+            };
+            own.saturating_record((monotonic_ns() - t0).max(0) as u64);
+            publisher.notify();
+            next = publisher.loan().ok();
             forwarded_n += 1;
         }
     }
-    Ok(forwarded_n)
+    Ok(ForwarderReport {
+        forwarded: forwarded_n,
+        own_work: percentiles(&own).into(),
+    })
 }
 
 #[cfg(test)]
