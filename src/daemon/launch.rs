@@ -56,11 +56,7 @@ impl IpcSolutionSink {
 impl SolutionSink for IpcSolutionSink {
     #[inline]
     fn publish(&mut self, s: &NavSolution) -> bool {
-        let sent = match self.next.take() {
-            Some(loan) => self.publisher.send_loaned(loan, s),
-            None => self.publisher.send_only(s),
-        };
-        match sent {
+        match self.publisher.send_preloaned(&mut self.next, s) {
             Ok(_) => true,
             Err(e) => {
                 if let Some(suppressed) = self.failures.allow(super::clock::monotonic_ns()) {
@@ -74,10 +70,7 @@ impl SolutionSink for IpcSolutionSink {
     #[inline]
     fn wake(&mut self) {
         self.publisher.notify();
-        if self.next.is_none() {
-            // A failed loan is retried (and reported) by the next publish.
-            self.next = self.publisher.loan().ok();
-        }
+        self.publisher.reloan(&mut self.next);
     }
 }
 

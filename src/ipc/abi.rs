@@ -197,7 +197,10 @@ pub mod health_flags {
 }
 
 /// Latency percentiles over the last status period (ns); 0 when there were no samples.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+/// (Also the own-work figures of `navd-latency`'s JSON, with these field names as keys.)
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[repr(C)]
 #[type_name("navd::LatencyPercentiles_v1")]
 pub struct LatencyPercentiles {

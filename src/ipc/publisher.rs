@@ -166,6 +166,27 @@ impl<T: Message> TopicPublisher<T> {
         self.send_sample(loan, msg, false)
     }
 
+    /// Sends `msg` without notifying, in the sample `next` holds (taken out of it), or, when
+    /// it holds none, in one loaned now (as [`TopicPublisher::send_only`]). With
+    /// [`TopicPublisher::reloan`] after the notify, this keeps the loan off the path from an
+    /// input to its publish.
+    #[inline]
+    pub fn send_preloaned(&self, next: &mut Option<Loan<T>>, msg: &T) -> Result<usize, IpcError> {
+        match next.take() {
+            Some(loan) => self.send_loaned(loan, msg),
+            None => self.send_only(msg),
+        }
+    }
+
+    /// Loans the sample for the next [`TopicPublisher::send_preloaned`] into `next` unless it
+    /// holds one. A failed loan leaves it empty: the next send loans again and reports it.
+    #[inline]
+    pub fn reloan(&self, next: &mut Option<Loan<T>>) {
+        if next.is_none() {
+            *next = self.loan().ok();
+        }
+    }
+
     #[inline]
     fn deliver(&self, msg: &T, stamp: bool) -> Result<usize, IpcError> {
         let loan = self.loan()?;

@@ -20,7 +20,7 @@ use super::hops::producer::ProducerReport;
 use super::hops::read_json;
 use super::navd_config::{NavdThreads, navd_config};
 use super::process::Proc;
-use super::summary::{OwnWork, decode_histogram};
+use super::summary::{decode_histogram, navd_own_work_from_log};
 use super::{BenchError, ChainSummary, HopWait, run_settings};
 
 /// The executables of a run.
@@ -280,7 +280,7 @@ pub fn run_chain(
         consumer.seq_missing,
     );
     summary.own_work = match middle {
-        Middle::Navd => OwnWork::from_navd_log(&mid.log_text()),
+        Middle::Navd => navd_own_work_from_log(&mid.log_text()),
         Middle::Forwarder => {
             let r: ForwarderReport = read_json(&dir.join("forwarder.json"))?;
             Some(r.own_work)

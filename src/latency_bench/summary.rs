@@ -87,67 +87,40 @@ pub struct ChainSummary {
     /// The latency percentiles (after the warm-up).
     #[serde(flatten)]
     pub percentiles: Percentiles,
-    /// The middle process's own work per sample over its whole run (`null` where it gave
-    /// none): navd's pop to publish, the forwarder's sample received to solution sent.
-    pub own_work: Option<OwnWork>,
+    /// The middle process's own work per sample (ns) over its whole run, every sample, as
+    /// navd measures it: from the input in hand to the solution delivered to the subscribers,
+    /// the sample loaned beforehand and the consumers woken afterwards (navd's pop to
+    /// publish, the forwarder's sample received to solution sent); `null` where it gave none.
+    pub own_work: Option<LatencyPercentiles>,
 }
 
-/// Own work per sample of the middle process (ns), as navd measures it: from the input in
-/// hand to the solution delivered to the subscribers, the sample loaned beforehand and the
-/// consumers woken afterwards. Percentiles are HdrHistogram's `value_at_quantile` (3
-/// significant digits) over every sample of the run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[allow(missing_docs)]
-pub struct OwnWork {
-    pub count: u64,
-    pub p50_ns: u64,
-    pub p90_ns: u64,
-    pub p99_ns: u64,
-    pub p999_ns: u64,
-    pub max_ns: u64,
-}
-
-impl From<LatencyPercentiles> for OwnWork {
-    fn from(l: LatencyPercentiles) -> Self {
-        Self {
-            count: l.count,
-            p50_ns: l.p50_ns,
-            p90_ns: l.p90_ns,
-            p99_ns: l.p99_ns,
-            p999_ns: l.p999_ns,
-            max_ns: l.max_ns,
-        }
-    }
-}
-
-impl OwnWork {
-    /// navd's own work from its log: the `over the run:` line it writes when it stops,
-    /// `p50 A p90 B p99 C p99.9 D max E us (n N)` ([`crate::ipc::describe::percentiles_us`],
-    /// microseconds to 0.1). `None` without such a line or where it does not parse.
-    pub fn from_navd_log(log: &str) -> Option<Self> {
-        let line = log.lines().rev().find(|l| l.contains(NAVD_OWN_WORK_TAG))?;
-        let rest = &line[line.find(NAVD_OWN_WORK_TAG)? + NAVD_OWN_WORK_TAG.len()..];
-        let mut t = rest.split_whitespace();
-        let mut us = |name: &str| -> Option<u64> {
-            (t.next()? == name).then_some(())?;
-            let v: f64 = t.next()?.parse().ok()?;
-            (v.is_finite() && v >= 0.0).then(|| (v * 1e3).round() as u64)
-        };
-        let (p50_ns, p90_ns, p99_ns, p999_ns, max_ns) =
-            (us("p50")?, us("p90")?, us("p99")?, us("p99.9")?, us("max")?);
-        (t.next()? == "us").then_some(())?;
-        let count = t.next()?.strip_prefix("(n")?;
-        let count = if count.is_empty() { t.next()? } else { count };
-        let count = count.trim_end_matches([')', ';']).parse().ok()?;
-        Some(Self {
-            count,
-            p50_ns,
-            p90_ns,
-            p99_ns,
-            p999_ns,
-            max_ns,
-        })
-    }
+/// navd's own work per sample (pop to publish) from its log: the `over the run:` line it
+/// writes when it stops, `p50 A p90 B p99 C p99.9 D max E us (n N)`
+/// ([`crate::ipc::describe::percentiles_us`], microseconds to 0.1). `None` without such a
+/// line or where it does not parse.
+pub fn navd_own_work_from_log(log: &str) -> Option<LatencyPercentiles> {
+    let line = log.lines().rev().find(|l| l.contains(NAVD_OWN_WORK_TAG))?;
+    let rest = &line[line.find(NAVD_OWN_WORK_TAG)? + NAVD_OWN_WORK_TAG.len()..];
+    let mut t = rest.split_whitespace();
+    let mut us = |name: &str| -> Option<u64> {
+        (t.next()? == name).then_some(())?;
+        let v: f64 = t.next()?.parse().ok()?;
+        (v.is_finite() && v >= 0.0).then(|| (v * 1e3).round() as u64)
+    };
+    let (p50_ns, p90_ns, p99_ns, p999_ns, max_ns) =
+        (us("p50")?, us("p90")?, us("p99")?, us("p99.9")?, us("max")?);
+    (t.next()? == "us").then_some(())?;
+    let count = t.next()?.strip_prefix("(n")?;
+    let count = if count.is_empty() { t.next()? } else { count };
+    let count = count.trim_end_matches([')', ';']).parse().ok()?;
+    Some(LatencyPercentiles {
+        count,
+        p50_ns,
+        p90_ns,
+        p99_ns,
+        p999_ns,
+        max_ns,
+    })
 }
 
 impl ChainSummary {
@@ -306,10 +279,10 @@ mod tests {
             crate::ipc::describe::percentiles_us(&own),
             crate::ipc::describe::percentiles_us(&arrival)
         );
-        assert_eq!(OwnWork::from_navd_log(&log), Some(OwnWork::from(own)));
-        assert_eq!(OwnWork::from_navd_log("navd running\n"), None);
+        assert_eq!(navd_own_work_from_log(&log), Some(own));
+        assert_eq!(navd_own_work_from_log("navd running\n"), None);
         let cut = log.replace(" max 688.6", "");
-        assert_eq!(OwnWork::from_navd_log(&cut), None);
+        assert_eq!(navd_own_work_from_log(&cut), None);
     }
 
     #[test]

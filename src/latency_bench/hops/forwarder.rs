@@ -17,10 +17,9 @@ use serde::{Deserialize, Serialize};
 use super::{SLICE, mark_ready};
 use crate::daemon::clock::monotonic_ns;
 use crate::daemon::latency::percentiles;
-use crate::ipc::abi::{ImuSampleMsg, LAYOUT_VERSION, NavSolution};
+use crate::ipc::abi::{ImuSampleMsg, LAYOUT_VERSION, LatencyPercentiles, NavSolution};
 use crate::ipc::{ImuSubscriber, IpcSettings, NavdNode, SolutionPublisher};
 use crate::latency_bench::record::new_histogram;
-use crate::latency_bench::summary::OwnWork;
 use crate::latency_bench::{BenchError, HopWait};
 
 /// The solution the forwarder publishes for `msg`, received at `t_arrival_ns`
@@ -62,7 +61,7 @@ pub struct ForwarderReport {
     /// Solutions published.
     pub forwarded: u64,
     /// Sample received to solution sent, every sample.
-    pub own_work: OwnWork,
+    pub own_work: LatencyPercentiles,
 }
 
 /// Forwards until `stop` is set. Creates `ready_file` once both ports exist.
@@ -87,19 +86,16 @@ pub fn run(
             let t0 = monotonic_ns();
             let mut sol = forwarded(&msg, t0);
             sol.t_publish_ns = monotonic_ns();
-            match next.take() {
-                Some(loan) => publisher.send_loaned(loan, &sol)?,
-                None => publisher.send_only(&sol)?,
-            };
+            publisher.send_preloaned(&mut next, &sol)?;
             own.saturating_record((monotonic_ns() - t0).max(0) as u64);
             publisher.notify();
-            next = publisher.loan().ok();
+            publisher.reloan(&mut next);
             forwarded_n += 1;
         }
     }
     Ok(ForwarderReport {
         forwarded: forwarded_n,
-        own_work: percentiles(&own).into(),
+        own_work: percentiles(&own),
     })
 }
 
