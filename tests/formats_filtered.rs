@@ -3,7 +3,9 @@
 
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 use navd::earth::Geodetic;
-use navd::filter::aiding::{FilteredEpoch, PhaseKind, Status};
+use navd::filter::aiding::{
+    AlignStatus, AligningEstimate, FilteredEpoch, NoiseScale, PhaseKind, Status, known,
+};
 use navd::filter::sensors::SensorEstimates;
 use navd::formats::filtered::{DECIMALS, FILTERED_COLUMNS};
 use navd::formats::{FilteredReader, FilteredRow, FilteredWriter, NavBlock, NavRow, ReadError};
@@ -179,7 +181,15 @@ fn epoch(p_nav: SMatrix<f64, 9, 9>) -> FilteredEpoch {
             coasting_s: 0.75,
             stationary: false,
             rejected_total: 3,
+
+            align: AlignStatus {
+                waiting_for: 0,
+                known: known::ALL,
+            },
+            noise: NoiseScale::ONE,
         },
+        nav_valid: true,
+        aligning: AligningEstimate::NONE,
     }
 }
 

@@ -14,4 +14,5 @@ pub mod nominal;
 pub mod records;
 pub mod sensors;
 pub mod smoother;
+pub mod status;
 pub mod update;

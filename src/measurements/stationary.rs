@@ -35,6 +35,10 @@ pub struct WindowStats {
     pub w_mean: Vector3<f64>,
     /// Number of increments in the window.
     pub n: usize,
+    /// Per-axis sample variance of the specific force ((m/s^2)^2).
+    pub var_f: Vector3<f64>,
+    /// Per-axis sample variance of the angular rate ((rad/s)^2).
+    pub var_w: Vector3<f64>,
 }
 
 impl WindowStats {
@@ -62,22 +66,109 @@ pub fn window_stats<'a>(
             f_mean: sf,
             w_mean: sw,
             n,
+            var_f: Vector3::repeat(f64::INFINITY),
+            var_w: Vector3::repeat(f64::INFINITY),
         };
     }
     let (f_mean, w_mean) = (sf / n as f64, sw / n as f64);
-    let (mut vf, mut vw) = (0.0, 0.0);
+    let (mut vf, mut vw) = (Vector3::zeros(), Vector3::zeros());
     for i in incs {
-        vf += (i.f_b() - f_mean).norm_squared();
-        vw += (i.w_ib_b() - w_mean).norm_squared();
+        vf += (i.f_b() - f_mean).map(|x| x * x);
+        vw += (i.w_ib_b() - w_mean).map(|x| x * x);
     }
     // Sample variances with n - 1, per axis, normalised by the expected noise.
-    let k = 1.0 / (3.0 * (n as f64 - 1.0));
-    let statistic = 0.5 * (vf * k / cfg.sigma_f.powi(2) + vw * k / cfg.sigma_w.powi(2));
+    let (var_f, var_w) = (vf / (n as f64 - 1.0), vw / (n as f64 - 1.0));
+    let statistic = 0.5
+        * (var_f.sum() / (3.0 * cfg.sigma_f.powi(2)) + var_w.sum() / (3.0 * cfg.sigma_w.powi(2)));
     WindowStats {
         statistic,
         f_mean,
         w_mean,
         n,
+        var_f,
+        var_w,
+    }
+}
+
+/// Windows a [`RestLevel`] keeps.
+const REST_WINDOWS: usize = 31;
+
+/// What the vehicle's IMU is seen to do at rest: the per-axis variances of the windows in
+/// which the vehicle was known to stand still (from GNSS, independently of the IMU), kept over
+/// the last [`REST_WINDOWS`] such windows. Their median is the rest level: an engine idling
+/// shakes a car far above the datasheet noise, and a detector normalised by the datasheet
+/// alone would never call it stationary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestLevel {
+    f: [Vector3<f64>; REST_WINDOWS],
+    w: [Vector3<f64>; REST_WINDOWS],
+    len: usize,
+    next: usize,
+}
+
+impl Default for RestLevel {
+    fn default() -> Self {
+        Self {
+            f: [Vector3::zeros(); REST_WINDOWS],
+            w: [Vector3::zeros(); REST_WINDOWS],
+            len: 0,
+            next: 0,
+        }
+    }
+}
+
+/// Per-axis median of the first `len` vectors.
+fn median3(v: &[Vector3<f64>]) -> Vector3<f64> {
+    let mut out = Vector3::zeros();
+    let mut buf = [0.0; REST_WINDOWS];
+    for axis in 0..3 {
+        let b = &mut buf[..v.len()];
+        for (x, s) in b.iter_mut().zip(v) {
+            *x = s[axis];
+        }
+        b.sort_unstable_by(f64::total_cmp);
+        out[axis] = b[b.len() / 2];
+    }
+    out
+}
+
+impl RestLevel {
+    /// Windows needed before the level is used.
+    pub const MIN_WINDOWS: usize = 3;
+
+    /// Adds a window known to be at rest (non-finite variances are ignored).
+    pub fn learn(&mut self, s: &WindowStats) {
+        if !(s.var_f.iter().chain(s.var_w.iter())).all(|v| v.is_finite() && *v >= 0.0) {
+            return;
+        }
+        self.f[self.next] = s.var_f;
+        self.w[self.next] = s.var_w;
+        self.next = (self.next + 1) % REST_WINDOWS;
+        self.len = (self.len + 1).min(REST_WINDOWS);
+    }
+
+    /// Windows learnt so far (at most [`REST_WINDOWS`]).
+    pub fn windows(&self) -> usize {
+        self.len
+    }
+
+    /// The per-axis rest variances of specific force and rate, once enough windows are known.
+    pub fn level(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        (self.len >= Self::MIN_WINDOWS)
+            .then(|| (median3(&self.f[..self.len]), median3(&self.w[..self.len])))
+    }
+
+    /// The statistic of `s` normalised per axis by the rest level where it exceeds the
+    /// detector's datasheet noise, `T = (1/2) [mean_i var_f,i / ref_f,i + mean_i var_w,i /
+    /// ref_w,i]` (about 1 at rest, as [`window_stats`]'s statistic for a datasheet-quiet IMU).
+    pub fn statistic(&self, s: &WindowStats, cfg: &DetectorConfig) -> f64 {
+        let (rf, rw) = self.level().unwrap_or((Vector3::zeros(), Vector3::zeros()));
+        let (df, dw) = (cfg.sigma_f.powi(2), cfg.sigma_w.powi(2));
+        let mut t = 0.0;
+        for i in 0..3 {
+            t += s.var_f[i] / rf[i].max(df) + s.var_w[i] / rw[i].max(dw);
+        }
+        t / 6.0
     }
 }
 

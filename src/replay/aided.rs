@@ -58,7 +58,9 @@ pub fn run_aided<S: Sink<FilteredEpoch>>(
         fn drain(&mut self, nav: &mut AidedNavigator) -> Result<(), ReplayError> {
             nav.drain_epochs_into(&mut self.buf);
             // By reference: a filtered epoch is about 1 KB, a move out of the vector is a copy.
-            for e in &self.buf {
+            // Epochs before the nominal has a state (levelling) carry only what the alignment
+            // knows; the filtered output starts with the first state.
+            for e in self.buf.iter().filter(|e| e.nav_valid) {
                 self.sink.write(e)?;
                 self.written += 1;
             }

@@ -5,7 +5,9 @@ use nalgebra::{SMatrix, Vector3};
 use navd::attitude::Euler;
 use navd::earth::{Geodetic, radii};
 use navd::eval::{EvalError, EvalOptions, Evaluation, TrajectoryReader, evaluate};
-use navd::filter::aiding::{FilteredEpoch, PhaseKind, Status};
+use navd::filter::aiding::{
+    AlignStatus, AligningEstimate, FilteredEpoch, NoiseScale, PhaseKind, Status, known,
+};
 use navd::filter::sensors::SensorEstimates;
 use navd::formats::{FilteredWriter, NavFormat, NavWriter};
 use navd::mech::NavState;
@@ -57,7 +59,15 @@ pub fn epoch(state: NavState, p_nav: SMatrix<f64, 9, 9>) -> FilteredEpoch {
             coasting_s: 0.0,
             stationary: false,
             rejected_total: 0,
+
+            align: AlignStatus {
+                waiting_for: 0,
+                known: known::ALL,
+            },
+            noise: NoiseScale::ONE,
         },
+        nav_valid: true,
+        aligning: AligningEstimate::NONE,
     }
 }
 

@@ -22,6 +22,7 @@ use super::Aiding;
 use super::PhaseKind;
 use super::internal::interpolate;
 use super::kf::KfState;
+use super::{AlignStatus, AligningEstimate};
 use crate::align::{
     gyrocompass, gyrocompass_sigma, level, level_sigma, level_with_known_force_and_yaw,
 };
@@ -38,17 +39,13 @@ use crate::mech::{NavError, NavState};
 /// Time between the two fixes of a moving start (s).
 const MOVING_START_SPAN_S: f64 = 1.0;
 
-/// Static and moving-start accumulators.
+/// Static accumulators (the moving start reads the fix history instead).
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Level {
     sum_f: Vector3<f64>,
     sum_w: Vector3<f64>,
     n: usize,
     time: f64,
-    /// The previous fix and the specific force summed since it (moving start).
-    fix_prev: Option<GnssFix>,
-    sum_f_fix: Vector3<f64>,
-    n_fix: usize,
     heading: Option<(f64, f64)>,
 }
 
@@ -126,6 +123,11 @@ impl<const N: usize> Aiding<N> {
     /// north, east, down) and the sensor states from the datasheet.
     fn p0(&self, pos: Vector3<f64>, vel: Vector3<f64>, att: Vector3<f64>) -> SMatrix<f64, N, N> {
         let mut p = self.model.sensor_p0();
+        if let Some((_, var)) = self.rest_gyro {
+            for k in 0..3 {
+                p[(BG + k, BG + k)] = var[k];
+            }
+        }
         for k in 0..3 {
             p[(POS + k, POS + k)] = pos[k] * pos[k];
             p[(VEL + k, VEL + k)] = vel[k] * vel[k];
@@ -238,7 +240,7 @@ impl<const N: usize> Aiding<N> {
     fn drop_measurements_until(&mut self, t: f64) {
         while self.meas.front().is_some_and(|m| m.t() <= t) {
             if let Some(Aid::Gnss(f)) = self.meas.pop_front() {
-                self.last_fix = Some(f);
+                self.take_fix(f);
             }
             self.stats.too_old += 1;
         }
@@ -267,24 +269,13 @@ impl<const N: usize> Aiding<N> {
             };
             match m {
                 Aid::Gnss(fix) => {
-                    self.last_fix = Some(fix);
-                    if lv.time < cfg.align.level_time_s {
-                        if let Some(start) = self.moving_start(&lv, &fix, rec) {
+                    self.take_fix(fix);
+                    if lv.time < cfg.align.level_time_s && !self.stationary {
+                        if let Some(start) = self.moving_start(&fix, rec) {
                             let (state, p0) = start;
                             self.start_running(fix.t, state, p0, SensorEstimates::default());
                             return;
                         }
-                    }
-                    // Keep the reference fix about a second old, so that the acceleration of a
-                    // moving start is a difference of velocities a second apart, whatever the
-                    // fix rate (at 10 Hz, 0.1 s apart it would be ten times noisier).
-                    if lv
-                        .fix_prev
-                        .is_none_or(|p| fix.t - p.t >= MOVING_START_SPAN_S)
-                    {
-                        lv.fix_prev = Some(fix);
-                        lv.sum_f_fix = Vector3::zeros();
-                        lv.n_fix = 0;
                     }
                 }
                 Aid::Heading {
@@ -293,8 +284,6 @@ impl<const N: usize> Aiding<N> {
                 Aid::Altitude { .. } => {}
             }
         }
-        lv.sum_f_fix += rec.raw.f_b();
-        lv.n_fix += 1;
         if self.stationary {
             lv.sum_f += rec.raw.f_b();
             lv.sum_w += rec.raw.w_ib_b();
@@ -329,6 +318,16 @@ impl<const N: usize> Aiding<N> {
             _ => lv.heading,
         };
         let t = rec.raw.t;
+        let gyrocompassed = heading.is_some()
+            && !matches!(cfg.align.heading, HeadingSource::Fixed(_))
+            && lv.heading.is_none();
+        let mut sensors = SensorEstimates::default();
+        if !gyrocompassed {
+            let (b_g, var) =
+                self.gyro_bias_at_rest(&w, roll, pitch, heading.map(|h| h.0), &fix, lv.time);
+            sensors.b_g = b_g;
+            self.rest_gyro = Some((b_g, var));
+        }
         if let Some((yaw, yaw_sigma)) = heading {
             let q = Euler { roll, pitch, yaw }.to_quat();
             let mut state = state_from_fix(&fix, q, &Vector3::zeros(), &cfg);
@@ -341,13 +340,13 @@ impl<const N: usize> Aiding<N> {
             );
             let c = q.to_rotation_matrix().into_inner();
             self.correlate_levelling(&mut p0, &c, g, tilt_noise);
-            if !matches!(cfg.align.heading, HeadingSource::Fixed(_)) && lv.heading.is_none() {
+            if gyrocompassed {
                 let gc_noise = cfg.imu.gyro.white
                     / lv.time.sqrt()
                     / (crate::earth::wgs84::OMEGA_IE * fix.pos.lat.cos());
                 self.correlate_gyrocompass(&mut p0, &c, fix.pos.lat, gc_noise);
             }
-            self.start_running(t, state, p0, SensorEstimates::default());
+            self.start_running(t, state, p0, sensors);
         } else if !self.stationary {
             // Moving without a heading: start the nominal levelled and wait for the course.
             let state = NavState {
@@ -361,58 +360,104 @@ impl<const N: usize> Aiding<N> {
                 }
                 .to_quat(),
             };
-            self.reset(
-                t,
-                state,
-                SensorEstimates::default(),
-                Next::AwaitHeading { tilt_noise },
-            );
+            self.reset(t, state, sensors, Next::AwaitHeading { tilt_noise });
         } else {
             self.phase = Phase::Levelling(lv);
         }
     }
 
-    /// Moving start from two consecutive fast fixes: course, acceleration and mean specific
-    /// force between them give the attitude.
+    /// The gyro bias from the mean rate `w` at rest (rad/s) and its per-axis variance: the
+    /// rate less the Earth rate resolved in the levelled body axes. With the heading known the
+    /// whole Earth rate is removed; without it only its vertical part `-W sin(lat)`, and the
+    /// unknown horizontal part, of magnitude `W cos(lat)` in an unknown direction, adds
+    /// `(W cos lat)^2 |h_i|^2 / 2` to axis `i` (`h_i` the horizontal part of that body axis).
+    /// The noise left after `t_s` seconds of averaging is `N^2 / t_s` with the density in use
+    /// (measured at rest, at least the datasheet's), plus the Gauss-Markov bias variance.
+    fn gyro_bias_at_rest(
+        &self,
+        w: &Vector3<f64>,
+        roll: f64,
+        pitch: f64,
+        yaw: Option<f64>,
+        fix: &GnssFix,
+        t_s: f64,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        use crate::earth::wgs84::OMEGA_IE;
+        let lat = fix.pos.lat;
+        let c_n_b = Euler {
+            roll,
+            pitch,
+            yaw: yaw.unwrap_or(0.0),
+        }
+        .to_quat()
+        .to_rotation_matrix()
+        .into_inner()
+        .transpose();
+        let g = &self.model.imu.gyro;
+        let noise = g.white.powi(2) / t_s.max(1e-3) + g.gm_sigma.powi(2);
+        match yaw {
+            Some(_) => (w - c_n_b * earth_rate_n(lat), Vector3::repeat(noise)),
+            None => {
+                let vertical = Vector3::new(0.0, 0.0, -OMEGA_IE * lat.sin());
+                let horiz = (OMEGA_IE * lat.cos()).powi(2);
+                let var = Vector3::from_fn(|i, _| {
+                    let h2 = c_n_b[(i, 0)].powi(2) + c_n_b[(i, 1)].powi(2);
+                    noise + 0.5 * horiz * h2
+                });
+                (w - c_n_b * vertical, var)
+            }
+        }
+    }
+
+    /// Moving start from two GNSS velocities at least a second apart (the receiver's, or
+    /// from successive positions): the course gives the yaw, and the velocity change less
+    /// gravity, `dv_n - g_n dt`, against the rotation-compensated integral of the specific
+    /// force over the same interval gives roll and pitch (see [`super::course`]).
     fn moving_start(
         &self,
-        lv: &Level,
         fix: &GnssFix,
         rec: &EpochRecord,
     ) -> Option<(NavState, SMatrix<f64, N, N>)> {
         let cfg = &self.cfg;
-        let prev = lv.fix_prev?;
-        let (v1, v2) = (prev.vel?, fix.vel?);
-        let dt = fix.t - prev.t;
-        let speed = v2.v_n.xy().norm();
-        if !(MOVING_START_SPAN_S..=2.0 * MOVING_START_SPAN_S).contains(&dt)
-            || speed < cfg.align.min_course_speed_mps
-            || lv.n_fix == 0
-        {
+        let (m1, m2) = self.history.two_motions(MOVING_START_SPAN_S)?;
+        let min = cfg.align.min_course_speed_mps;
+        if m1.speed() < min || m2.speed() < min {
             return None;
         }
-        if v1.v_n.xy().norm() < cfg.align.min_course_speed_mps {
-            return None;
-        }
-        let a_n = (v2.v_n - v1.v_n) / dt;
-        let f_n = a_n - gravity_n(fix.pos.lat, fix.pos.h);
-        let f_b = lv.sum_f_fix / lv.n_fix as f64;
-        let yaw = v2.v_n.y.atan2(v2.v_n.x) - mounting_yaw(cfg);
-        let (roll, pitch) = level_with_known_force_and_yaw(&f_b, &f_n, yaw);
-        let q = Euler { roll, pitch, yaw }.to_quat();
-        let state = state_from_fix(fix, q, &rec.raw.w_ib_b(), cfg);
-        // Tilt: the GNSS acceleration is good to about sqrt(2) sigma_v / dt, and the mean
-        // specific force is taken over the same interval; 0.5 deg covers the rest (vibration,
-        // the mean of a varying attitude).
-        let g = normal_gravity(fix.pos.lat, fix.pos.h);
-        let sigma_a = 2f64.sqrt() * v2.sigma_v_n.xy().norm() / dt;
-        let tilt = (sigma_a / g).hypot(0.5f64.to_radians());
-        let yaw_sigma = (v2.sigma_v_n.xy().norm() / speed).hypot(cfg.align.course_extra_sigma);
-        let mut p0 = self.p0(
-            fix.sigma_pos_n,
-            v2.sigma_v_n * 2.0,
-            Vector3::new(0.0, 0.0, yaw_sigma),
+        let dt = m2.t - m1.t;
+        let (s1, s2) = (
+            self.history.snapshot_at(m1.t)?,
+            self.history.snapshot_at(m2.t)?,
         );
+        let s_fix = self.history.snapshot_at(fix.t)?;
+        let q_b0_b2 = s2.q_b_b0.inverse();
+        let u_b = q_b0_b2 * (s2.v_b0 - s1.v_b0) / dt;
+        let a_n = (m2.v_n - m1.v_n) / dt;
+        let u_n = a_n - gravity_n(fix.pos.lat, fix.pos.h);
+        let yaw = m2.course() - mounting_yaw(cfg);
+        let (roll, pitch) = level_with_known_force_and_yaw(&u_b, &u_n, yaw);
+        let q_b2_n = Euler { roll, pitch, yaw }.to_quat();
+        // The attitude at the fix: the body's turn from the velocity's time to the fix's.
+        let q = q_b2_n * (q_b0_b2 * s_fix.q_b_b0);
+        let lag = fix.t - m2.t;
+        let v_fix = m2.v_n + a_n * lag;
+        let with_vel = GnssFix {
+            vel: Some(crate::gnss::GnssVelocity {
+                v_n: v_fix,
+                sigma_v_n: m2.sigma_v_n,
+            }),
+            ..*fix
+        };
+        let state = state_from_fix(&with_vel, q, &rec.raw.w_ib_b(), cfg);
+        // Tilt: the GNSS acceleration is good to about sqrt(2) sigma_v / dt, and the specific
+        // force is integrated over the same interval; 0.5 deg covers the rest (vibration, the
+        // gyro bias over the interval).
+        let g = normal_gravity(fix.pos.lat, fix.pos.h);
+        let sigma_a = m1.sigma_v_n.xy().norm().hypot(m2.sigma_v_n.xy().norm()) / dt;
+        let tilt = (sigma_a / g).hypot(0.5f64.to_radians());
+        let yaw_sigma = m2.course_sigma().hypot(cfg.align.course_extra_sigma);
+        let sigma_v = m2.sigma_v_n * 2.0 + Vector3::repeat(sigma_a * lag.abs());
+        let mut p0 = self.p0(fix.sigma_pos_n, sigma_v, Vector3::new(0.0, 0.0, yaw_sigma));
         self.correlate_levelling(&mut p0, &q.to_rotation_matrix().into_inner(), g, tilt);
         Some((state, p0))
     }
@@ -430,16 +475,41 @@ impl<const N: usize> Aiding<N> {
             };
             let (t, yaw, yaw_sigma, fix) = match m {
                 Aid::Gnss(fix) => {
-                    self.last_fix = Some(fix);
-                    let Some(v) = fix.vel else { continue };
-                    let speed = v.v_n.xy().norm();
-                    if speed < cfg.align.min_course_speed_mps {
+                    self.take_fix(fix);
+                    let Some(m) = self.history.motion(MOVING_START_SPAN_S) else {
+                        continue;
+                    };
+                    if m.speed() < cfg.align.min_course_speed_mps {
                         continue;
                     }
-                    let yaw = v.v_n.y.atan2(v.v_n.x) - mounting_yaw(&cfg);
-                    let sigma =
-                        (v.sigma_v_n.xy().norm() / speed).hypot(cfg.align.course_extra_sigma);
-                    (fix.t, yaw, sigma, Some(fix))
+                    // The course holds at the velocity's time (the middle of the span for
+                    // positions): carry it to the fix with the nominal's own turn since.
+                    let turn_since = self.history.snapshot_at(m.t).map_or(f64::NAN, |s| {
+                        crate::attitude::wrap_pi(rec.state.euler().yaw - s.yaw_nominal)
+                    });
+                    if !turn_since.is_finite() {
+                        continue;
+                    }
+                    let yaw = m.course() - mounting_yaw(&cfg) + turn_since;
+                    let sigma = m.course_sigma().hypot(cfg.align.course_extra_sigma);
+                    let vel = crate::gnss::GnssVelocity {
+                        v_n: m.v_n,
+                        // From positions the mean velocity lags: allow 1 m/s for it.
+                        sigma_v_n: if m.measured {
+                            m.sigma_v_n
+                        } else {
+                            m.sigma_v_n + Vector3::repeat(1.0)
+                        },
+                    };
+                    (
+                        fix.t,
+                        yaw,
+                        sigma,
+                        Some(GnssFix {
+                            vel: Some(vel),
+                            ..fix
+                        }),
+                    )
                 }
                 Aid::Heading {
                     t,
@@ -480,3 +550,120 @@ impl<const N: usize> Aiding<N> {
         }
     }
 }
+
+impl<const N: usize> Aiding<N> {
+    /// What the alignment waits for and what is known (every phase).
+    pub(super) fn align_status(&self) -> AlignStatus {
+        use super::{align_wait as w, known as k};
+        let fix = self.last_fix.is_some() || self.cfg.align.given.is_some();
+        let fix_bits = if self.last_fix.is_some() {
+            k::POSITION
+                | if self.history.motion(MOVING_START_SPAN_S).is_some() {
+                    k::VELOCITY
+                } else {
+                    0
+                }
+        } else {
+            0
+        };
+        let no_fix = if fix { 0 } else { w::GNSS_FIX };
+        match &self.phase {
+            Phase::Running(_) => AlignStatus {
+                waiting_for: 0,
+                known: k::ALL,
+            },
+            Phase::Resetting { next, .. } => AlignStatus {
+                waiting_for: w::RESET,
+                known: match next {
+                    Next::Run(_) => k::ALL,
+                    Next::AwaitHeading { .. } => k::POSITION | k::VELOCITY | k::ATTITUDE,
+                },
+            },
+            Phase::AwaitingHeading { .. } => {
+                let slow = self
+                    .history
+                    .motion(MOVING_START_SPAN_S)
+                    .is_none_or(|m| m.speed() < self.cfg.align.min_course_speed_mps);
+                AlignStatus {
+                    waiting_for: w::HEADING | if slow { w::SPEED } else { 0 },
+                    known: k::POSITION | k::VELOCITY | k::ATTITUDE,
+                }
+            }
+            Phase::Levelling(lv) => {
+                let levelled = lv.time >= self.cfg.align.level_time_s;
+                let mut waiting = no_fix | w::HEADING;
+                if !levelled {
+                    waiting |= if self.stationary {
+                        w::LEVEL_TIME
+                    } else {
+                        w::REST | w::SPEED
+                    };
+                }
+                let att = if lv.n > 0 && lv.time >= MIN_TILT_TIME_S {
+                    k::ATTITUDE
+                } else {
+                    0
+                };
+                AlignStatus {
+                    waiting_for: waiting,
+                    known: fix_bits | att,
+                }
+            }
+            Phase::Placeholder => AlignStatus::default(),
+        }
+    }
+
+    /// What is known while aligning (see [`AligningEstimate`]); `NONE` once running.
+    pub(super) fn aligning_estimate(&self, rec: &EpochRecord) -> AligningEstimate {
+        if matches!(self.phase, Phase::Running(_)) {
+            return AligningEstimate::NONE;
+        }
+        let mut e = AligningEstimate::NONE;
+        if let Some(fix) = self.last_fix {
+            let l = self.cfg.gnss.lever_arm_b;
+            let l_h = l.xy().norm();
+            let age = (rec.raw.t - fix.t).max(0.0);
+            let m = self.history.motion(MOVING_START_SPAN_S);
+            let drift = m.map_or(0.0, |m| m.speed() * age);
+            e.t_fix = fix.t;
+            // The antenna's position; the lever arm's vertical part is applied (roll and pitch
+            // are small or known), its horizontal part is not (the heading is unknown).
+            e.pos = crate::earth::Geodetic {
+                h: fix.pos.h + l.z,
+                ..fix.pos
+            };
+            e.sigma_pos_n_m = [
+                fix.sigma_pos_n.x.hypot(l_h).hypot(drift),
+                fix.sigma_pos_n.y.hypot(l_h).hypot(drift),
+                fix.sigma_pos_n.z.hypot(l_h * 0.1),
+            ];
+            if let Some(m) = m {
+                e.v_n_mps = m.v_n.into();
+                e.sigma_v_n_mps = m.sigma_v_n.into();
+            }
+        }
+        match &self.phase {
+            Phase::Levelling(lv) if lv.n > 0 && lv.time >= MIN_TILT_TIME_S => {
+                let f = lv.sum_f / lv.n as f64;
+                let (roll, pitch) = level(&f);
+                let g = crate::units::STANDARD_GRAVITY;
+                let s = level_sigma(&self.cfg.imu.accel, g, lv.time);
+                e.roll_pitch_rad = [roll, pitch];
+                e.sigma_roll_pitch_rad = [s, s];
+            }
+            Phase::AwaitingHeading { .. } | Phase::Resetting { .. } if rec.nav_valid => {
+                let eu = rec.state.euler();
+                let g = crate::units::STANDARD_GRAVITY;
+                let s = level_sigma(&self.cfg.imu.accel, g, self.cfg.align.level_time_s)
+                    .hypot(0.5f64.to_radians());
+                e.roll_pitch_rad = [eu.roll, eu.pitch];
+                e.sigma_roll_pitch_rad = [s, s];
+            }
+            _ => {}
+        }
+        e
+    }
+}
+
+/// Stationary time after which the mean specific force is published as roll and pitch (s).
+const MIN_TILT_TIME_S: f64 = 1.0;

@@ -14,6 +14,21 @@ use crate::measurements::stationary::window_stats;
 use crate::measurements::{Aid, Prior, altitude, gnss, heading, nhc, zero_motion};
 use crate::mech::NavState;
 
+/// Horizontal GNSS speed below which the vehicle is taken to stand still (m/s), when the
+/// speed is known to better than a third of `zupt.max_gnss_speed_mps`.
+const STILL_SPEED_MPS: f64 = 0.1;
+
+/// The GNSS's verdict on the motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum GnssMotion {
+    /// No recent fix, or its speed is not known well enough.
+    Unknown,
+    /// Standing still.
+    Still,
+    /// Moving.
+    Moving,
+}
+
 /// The nominal state at `t` between the records `prev` and `rec` (`prev.t < t <= rec.t`):
 /// linear in position and velocity, spherical in attitude. If a correction was applied at
 /// `rec`, the state before it is `prev` moved by its velocity.
@@ -48,7 +63,36 @@ pub(super) fn interpolate(prev: Option<&EpochRecord>, rec: &EpochRecord, t: f64)
 }
 
 impl<const N: usize> Aiding<N> {
+    /// What the GNSS says of the motion at `t`: from the latest fix if it is at most 1.5 s
+    /// old, by its velocity or, without one, by its displacement over at least a second.
+    fn gnss_motion(&self, t: f64) -> GnssMotion {
+        let Some(fix) = self.last_fix.filter(|f| t - f.t <= 1.5) else {
+            return GnssMotion::Unknown;
+        };
+        let still_below = self.cfg.zupt.max_gnss_speed_mps.min(STILL_SPEED_MPS);
+        let (speed, sigma) = match fix.vel {
+            Some(v) => (v.v_n.xy().norm(), v.sigma_v_n.xy().norm()),
+            None => match self.history.motion(1.0) {
+                Some(m) => (m.speed(), m.sigma_v_n.xy().norm()),
+                None => return GnssMotion::Unknown,
+            },
+        };
+        if speed > self.cfg.zupt.max_gnss_speed_mps.max(3.0 * sigma) {
+            GnssMotion::Moving
+        } else if speed <= still_below && 3.0 * sigma <= self.cfg.zupt.max_gnss_speed_mps {
+            GnssMotion::Still
+        } else {
+            GnssMotion::Unknown
+        }
+    }
+
     /// The stationary detector over the window centred on record `i`.
+    ///
+    /// The IMU statistic is normalised by what the vehicle's IMU does when GNSS shows it still
+    /// ([`RestLevel`], learnt from those windows; the datasheet noise until then), so that an
+    /// idling engine is not taken for motion. GNSS decides when it can: moving is never
+    /// stationary; still is stationary unless the IMU (once its rest level is known) shows
+    /// motion. Without a recent fix the IMU decides alone.
     pub(super) fn detect_stationary(&mut self, i: usize) -> bool {
         let t = self.ring[i].raw.t;
         let half = 0.5 * self.cfg.zupt.window_s;
@@ -61,15 +105,23 @@ impl<const N: usize> Aiding<N> {
             .range(lo..hi)
             .filter(move |r| (r.raw.t - t).abs() <= half)
             .map(|r| &r.corrected);
-        let stats = window_stats(window, &self.cfg.zupt.detector);
+        let det = self.cfg.zupt.detector;
+        let stats = window_stats(window, &det);
         self.window_w_mean = stats.w_mean;
         let min_n = (0.5 * self.cfg.zupt.window_s / self.cfg.imu_dt) as usize;
-        let gnss_ok = self.last_fix.is_none_or(|f| {
-            (t - f.t) > 2.0
-                || f.vel
-                    .is_none_or(|v| v.v_n.xy().norm() <= self.cfg.zupt.max_gnss_speed_mps)
-        });
-        stats.n >= min_n.max(2) && stats.is_stationary(&self.cfg.zupt.detector) && gnss_ok
+        if stats.n < min_n.max(2) {
+            return false;
+        }
+        let gnss = self.gnss_motion(t);
+        if gnss == GnssMotion::Still {
+            self.rest.learn(&stats);
+        }
+        let imu_still = self.rest.statistic(&stats, &det) <= det.threshold;
+        match gnss {
+            GnssMotion::Moving => false,
+            GnssMotion::Still => imu_still || self.rest.level().is_none(),
+            GnssMotion::Unknown => imu_still,
+        }
     }
 
     pub(super) fn step_running(
@@ -129,10 +181,9 @@ impl<const N: usize> Aiding<N> {
             self.stats.zupt.count(&out);
             if self.cfg.zupt.zaru {
                 let w = self.window_w_mean;
-                let out = kf.fuse(
-                    &zero_motion::zaru(&prior, &w, self.cfg.zupt.zaru_sigma_rps),
-                    gate,
-                );
+                // The rate noise measured at rest scales the ZARU sigma as it does the ARW.
+                let sigma = self.cfg.zupt.zaru_sigma_rps * self.noise_scale().gyro;
+                let out = kf.fuse(&zero_motion::zaru(&prior, &w, sigma), gate);
                 self.stats.zaru.count(&out);
             }
             kf.last_zupt = rec.raw.t;
@@ -208,7 +259,7 @@ impl<const N: usize> Aiding<N> {
                         self.stats.gnss_vel.count(&out);
                     }
                 }
-                self.last_fix = Some(*raw);
+                self.take_fix(*raw);
             }
             Aid::Altitude { h_m, sigma_m, .. } => {
                 let inn = altitude::altitude::<N>(prior, *h_m, *sigma_m);

@@ -19,8 +19,10 @@
 //! with the extrapolated transition matrix). The residual is issued with the next correction.
 
 mod align;
+mod course;
 mod internal;
 mod kf;
+mod noise;
 
 use std::collections::VecDeque;
 
@@ -32,9 +34,14 @@ use super::sensors::SensorEstimates;
 use crate::errstate::{CovPropagator, ErrorModel};
 use crate::filter::update::chi2_gate;
 use crate::measurements::Aid;
+use crate::measurements::stationary::RestLevel;
 use crate::mech::NavState;
 use align::Phase;
 use kf::KfState;
+
+pub use super::status::{
+    AlignStatus, AligningEstimate, NoiseScale, PhaseKind, Status, align_wait, known,
+};
 
 /// Most records [`Aiding::new`] reserves room for (the configuration checks keep the window
 /// below this; see [`crate::config::aiding::MAX_WINDOW_RECORDS`]).
@@ -120,34 +127,6 @@ impl AidingStats {
     }
 }
 
-/// Where the filter is in its life.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PhaseKind {
-    /// Collecting stationary IMU data (or waiting for a position) to start.
-    Levelling,
-    /// Levelled and moving, waiting for the GNSS course to give the heading.
-    AwaitingHeading,
-    /// A reset was issued; waiting for the nominal to apply it.
-    Resetting,
-    /// The Kalman filter is running.
-    Running,
-}
-
-/// Status of the solution at an epoch.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Status {
-    /// Phase.
-    pub phase: PhaseKind,
-    /// A GNSS position was accepted within the last 2 s.
-    pub aided: bool,
-    /// Time since the last accepted GNSS position (s; infinite before the first).
-    pub coasting_s: f64,
-    /// The stationary detector reports rest.
-    pub stationary: bool,
-    /// Total rejected measurements so far.
-    pub rejected_total: u64,
-}
-
 /// The filter's best estimate at one (delayed) epoch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilteredEpoch {
@@ -168,6 +147,11 @@ pub struct FilteredEpoch {
     pub observability: [f64; 21],
     /// Status.
     pub status: Status,
+    /// The nominal navigator had a state at this epoch (`state` holds it; false while the
+    /// filter levels before its first start, when only `aligning` says what is known).
+    pub nav_valid: bool,
+    /// What is known while aligning (`AligningEstimate::NONE` once the filter runs).
+    pub aligning: AligningEstimate,
 }
 
 /// The aiding filter with `N` error states (15 or 21).
@@ -199,7 +183,19 @@ pub struct Aiding<const N: usize> {
     /// Chi-square gates (NIS thresholds), computed once: 3 and 2 degrees of freedom at the
     /// GNSS gate probability, 1 at the scalar one.
     gates: Gates,
+    /// Recent fixes and the IMU motion between them (course from positions, moving start).
+    history: course::FixHistory,
+    /// What the IMU does when GNSS shows the vehicle still (the detector's reference).
+    rest: RestLevel,
+    /// The IMU's white noise at the filter's time scale, measured at rest.
+    allan: noise::RestAllan,
+    /// Gyro bias and its per-axis variance from the mean rate at rest (levelling).
+    rest_gyro: Option<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)>,
 }
+
+/// Averaging time of the rest noise measurement (s): between the usual GNSS intervals of 0.1
+/// and 1 s, the time scale over which the filter integrates the noise between two fixes.
+const NOISE_TAU_S: f64 = 0.5;
 
 /// NIS thresholds of the gated updates.
 #[derive(Debug, Clone, Copy)]
@@ -245,6 +241,10 @@ impl<const N: usize> Aiding<N> {
                 dof2: chi2_gate(2, cfg.gnss.gate_prob),
                 scalar: chi2_gate(1, cfg.scalar_gate_prob),
             },
+            history: course::FixHistory::new(),
+            rest: RestLevel::default(),
+            allan: noise::RestAllan::new(NOISE_TAU_S),
+            rest_gyro: None,
         }
     }
 
@@ -280,13 +280,17 @@ impl<const N: usize> Aiding<N> {
         self.corrections.drain(..)
     }
 
-    /// Takes the filtered epochs produced since the last call.
+    /// Takes the filtered epochs produced since the last call at which the nominal had a state
+    /// (`nav_valid`).
     pub fn drain_epochs(&mut self) -> Vec<FilteredEpoch> {
-        self.epochs.as_mut().map(std::mem::take).unwrap_or_default()
+        let mut v = self.epochs.as_mut().map(std::mem::take).unwrap_or_default();
+        v.retain(|e| e.nav_valid);
+        v
     }
 
-    /// Moves the filtered epochs produced since the last call to `out` (no allocation once
-    /// both vectors have grown).
+    /// Moves every filtered epoch produced since the last call to `out`, the levelling ones
+    /// (`nav_valid` false, with what the alignment knows) included (no allocation once both
+    /// vectors have grown).
     pub fn drain_epochs_into(&mut self, out: &mut Vec<FilteredEpoch>) {
         if let Some(e) = self.epochs.as_mut() {
             out.append(e);
@@ -367,9 +371,17 @@ impl<const N: usize> Aiding<N> {
         let prev = if i > 0 { Some(self.ring[i - 1]) } else { None };
         // The detector runs at the ZUPT rate (`interval_s`), in every phase: its window (1 s by
         // default, centred) is much longer than that, so levelling loses nothing by it.
+        let yaw = if rec.nav_valid {
+            rec.state.euler().yaw
+        } else {
+            f64::NAN
+        };
+        self.history.integrate(&rec.corrected, yaw);
+        self.allan.add(&rec.corrected, self.stationary);
         if rec.raw.t - self.last_detect >= self.cfg.zupt.interval_s - 1e-9 {
             self.stationary = self.detect_stationary(i);
             self.last_detect = rec.raw.t;
+            self.adapt_imu_noise();
         }
         match std::mem::replace(&mut self.phase, Phase::Placeholder) {
             Phase::Running(mut kf) => {
@@ -427,9 +439,9 @@ impl<const N: usize> Aiding<N> {
 
     fn emit_epoch(&mut self, rec: &EpochRecord) {
         let status = self.status(rec.raw.t);
-        let Some(epochs) = self.epochs.as_mut() else {
+        if self.epochs.is_none() {
             return;
-        };
+        }
         let epoch = match &self.phase {
             Phase::Running(kf) => kf.epoch(rec, status),
             _ => FilteredEpoch {
@@ -440,9 +452,11 @@ impl<const N: usize> Aiding<N> {
                 sigma_sensors: [f64::NAN; 12],
                 observability: [f64::NAN; 21],
                 status,
+                nav_valid: rec.nav_valid,
+                aligning: self.aligning_estimate(rec),
             },
         };
-        if rec.nav_valid {
+        if let Some(epochs) = self.epochs.as_mut() {
             epochs.push(epoch);
         }
     }
@@ -461,7 +475,34 @@ impl<const N: usize> Aiding<N> {
             coasting_s,
             stationary: self.stationary,
             rejected_total: self.stats.rejected_total(),
+            align: self.align_status(),
+            noise: self.noise_scale(),
         }
+    }
+
+    /// The noise in use against the configured.
+    pub fn noise_scale(&self) -> NoiseScale {
+        let ratio = |used: f64, cfg: f64| if cfg > 0.0 { used / cfg } else { 1.0 };
+        NoiseScale {
+            gyro: ratio(self.model.imu.gyro.white, self.cfg.imu.gyro.white),
+            accel: ratio(self.model.imu.accel.white, self.cfg.imu.accel.white),
+            ..NoiseScale::ONE
+        }
+    }
+
+    /// Takes the IMU white noise measured at rest into the filter's model (never below the
+    /// configured densities).
+    fn adapt_imu_noise(&mut self) {
+        if let Some((n_w, n_f)) = self.allan.densities() {
+            self.model.imu.gyro.white = noise::density_in_use(self.cfg.imu.gyro.white, &n_w);
+            self.model.imu.accel.white = noise::density_in_use(self.cfg.imu.accel.white, &n_f);
+        }
+    }
+
+    /// Notes a GNSS fix taken in (every phase).
+    fn take_fix(&mut self, fix: crate::gnss::GnssFix) {
+        self.last_fix = Some(fix);
+        self.history.push(fix);
     }
 }
 
@@ -486,6 +527,8 @@ impl<const N: usize> KfState<N> {
             sigma_sensors,
             observability: self.observability(),
             status,
+            nav_valid: rec.nav_valid,
+            aligning: AligningEstimate::NONE,
         }
     }
 }

@@ -1,0 +1,201 @@
+//! The IMU noise the filter actually faces, measured at rest.
+//!
+//! The configured (datasheet) white-noise densities are a floor, not the truth: in a car with
+//! its engine running the per-sample noise is tens of times the datasheet's. Yet what drives
+//! the error growth between two aiding updates is not the per-sample noise but the noise of the
+//! rate and specific force **averaged over the update interval**: a 27 Hz engine line, averaged
+//! over half a second, nearly cancels, while white noise of density `N` leaves `N^2 / tau`.
+//!
+//! So the density is measured as the Allan variance at the filter's time scale `tau`
+//! (IEEE Std 952-1997, Annex C; El-Sheimy, Hou and Niu, "Analysis and modeling of inertial
+//! sensors using Allan variance", IEEE TIM 2008): over consecutive, contiguous chunks of
+//! length `tau` while stationary, `sigma_A^2(tau) = (1/2) <(y_{k+1} - y_k)^2>` of the chunk
+//! means `y_k`, and for white noise `N^2 = tau sigma_A^2(tau)`. The Allan variance is blind to
+//! a constant bias and to slow drift, and white noise gives the same `N` at every `tau`, so
+//! an IMU as quiet as its datasheet leaves the filter's noise unchanged.
+//!
+//! The estimate forgets with a memory of [`MEMORY_CHUNKS`] chunks, so it follows a vehicle
+//! whose engine is switched off or on between stops.
+
+use nalgebra::Vector3;
+
+use crate::imu::ImuIncrement;
+
+/// Chunks of memory of the exponentially weighted Allan sums.
+pub(super) const MEMORY_CHUNKS: f64 = 400.0;
+/// Chunks needed before the estimate is used.
+pub(super) const MIN_CHUNKS: f64 = 10.0;
+
+/// Allan variance at one `tau` of both triads, accumulated while stationary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct RestAllan {
+    tau: f64,
+    /// The chunk being filled: sum of increments and its length.
+    dth: Vector3<f64>,
+    dv: Vector3<f64>,
+    len: f64,
+    /// The previous complete chunk's means (contiguous with the current one).
+    prev: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// Weighted sums of `(1/2)(y_{k+1} - y_k)^2` per axis and their weight.
+    sum_w: Vector3<f64>,
+    sum_f: Vector3<f64>,
+    weight: f64,
+}
+
+impl RestAllan {
+    /// An empty accumulator at averaging time `tau` (s).
+    pub fn new(tau: f64) -> Self {
+        Self {
+            tau,
+            dth: Vector3::zeros(),
+            dv: Vector3::zeros(),
+            len: 0.0,
+            prev: None,
+            sum_w: Vector3::zeros(),
+            sum_f: Vector3::zeros(),
+            weight: 0.0,
+        }
+    }
+
+    /// Adds one increment; `stationary` false breaks the chain of contiguous chunks.
+    pub fn add(&mut self, inc: &ImuIncrement, stationary: bool) {
+        if !stationary || !(inc.dt > 0.0) {
+            self.dth = Vector3::zeros();
+            self.dv = Vector3::zeros();
+            self.len = 0.0;
+            self.prev = None;
+            return;
+        }
+        self.dth += inc.dtheta_b;
+        self.dv += inc.dv_b;
+        self.len += inc.dt;
+        if self.len < self.tau {
+            return;
+        }
+        let y = (self.dth / self.len, self.dv / self.len);
+        if let Some((pw, pf)) = self.prev {
+            let keep = 1.0 - 1.0 / MEMORY_CHUNKS;
+            let dw = (y.0 - pw).map(|x| 0.5 * x * x);
+            let df = (y.1 - pf).map(|x| 0.5 * x * x);
+            if dw.iter().chain(df.iter()).all(|v| v.is_finite()) {
+                self.sum_w = self.sum_w * keep + dw;
+                self.sum_f = self.sum_f * keep + df;
+                self.weight = self.weight * keep + 1.0;
+            }
+        }
+        self.prev = Some(y);
+        self.dth = Vector3::zeros();
+        self.dv = Vector3::zeros();
+        self.len = 0.0;
+    }
+
+    /// Per-axis white-noise densities `N = sqrt(tau sigma_A^2)` of the gyro (rad/sqrt(s)) and
+    /// the accelerometer ((m/s)/sqrt(s)), once [`MIN_CHUNKS`] chunk pairs are in.
+    pub fn densities(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        (self.weight >= MIN_CHUNKS).then(|| {
+            let k = self.tau / self.weight;
+            (
+                (self.sum_w * k).map(f64::sqrt),
+                (self.sum_f * k).map(f64::sqrt),
+            )
+        })
+    }
+}
+
+/// The white-noise density to use for one triad: the root mean square over the axes of the
+/// larger of the configured floor and the measured density (the filter's model is isotropic).
+pub(super) fn density_in_use(floor: f64, measured: &Vector3<f64>) -> f64 {
+    let ms = measured.iter().map(|m| m.max(floor).powi(2)).sum::<f64>() / 3.0;
+    if ms.is_finite() && ms > 0.0 {
+        ms.sqrt()
+    } else {
+        floor
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_distr::StandardNormal;
+
+    fn run(n: usize, dt: f64, rate: impl Fn(usize) -> Vector3<f64>) -> RestAllan {
+        let mut a = RestAllan::new(0.5);
+        for k in 0..n {
+            let w = rate(k);
+            a.add(
+                &ImuIncrement {
+                    t: (k + 1) as f64 * dt,
+                    dt,
+                    dtheta_b: w * dt,
+                    dv_b: Vector3::new(0.0, 0.0, -9.8) * dt,
+                },
+                true,
+            );
+        }
+        a
+    }
+
+    #[test]
+    fn white_noise_gives_its_density_and_a_bias_is_ignored() {
+        // Rate samples with per-sample sigma s at 100 Hz: density N = s sqrt(dt).
+        let (dt, s) = (0.01, 0.02);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let z: Vec<Vector3<f64>> = (0..100_000)
+            .map(|_| {
+                Vector3::new(
+                    rng.sample(StandardNormal),
+                    rng.sample(StandardNormal),
+                    rng.sample(StandardNormal),
+                )
+            })
+            .collect();
+        let a = run(z.len(), dt, |k| Vector3::new(0.01, -0.3, 0.2) + z[k] * s);
+        let (n_w, _) = a.densities().unwrap();
+        // About 2000 chunk pairs, forgetting over 400: relative sigma of the variance about
+        // 1/sqrt(400 / 2) = 7 %, of the density 3.5 %; allow 4 sigma.
+        for i in 0..3 {
+            let rel = n_w[i] / (s * dt.sqrt()) - 1.0;
+            assert!(rel.abs() < 0.14, "axis {i}: {rel}");
+        }
+    }
+
+    #[test]
+    fn an_engine_line_averages_out_at_the_filter_time_scale() {
+        // A 27 Hz line of 2.4 deg/s RMS sampled at 100 Hz: per sample far above a datasheet
+        // density of 0.0038 deg/s/sqrt(Hz) (0.038 deg/s per sample), but the mean of n = 50
+        // samples of a sinusoid of amplitude A is at most A / (n sin(pi f dt)) (the sum of a
+        // geometric series of phasors), so two consecutive means differ by at most twice that.
+        let (dt, f) = (0.01, 27.0);
+        let amp = 2.4f64.to_radians() * 2f64.sqrt();
+        let a = run(20_000, dt, |k| {
+            let t = k as f64 * dt;
+            Vector3::new(0.0, amp * (2.0 * std::f64::consts::PI * f * t).sin(), 0.0)
+        });
+        let (n_w, _) = a.densities().unwrap();
+        let mean_max = amp / (50.0 * (std::f64::consts::PI * f * dt).sin());
+        let bound = (0.5f64 * 0.5).sqrt() * 2.0 * mean_max;
+        assert!(n_w[1] <= bound, "{} > {}", n_w[1], bound);
+        // ... and far below what the per-sample variance would claim, s sqrt(dt).
+        assert!(n_w[1] < 0.2 * (amp / 2f64.sqrt()) * dt.sqrt());
+    }
+
+    #[test]
+    fn motion_breaks_the_chain_and_the_floor_holds() {
+        let mut a = RestAllan::new(0.5);
+        let inc = ImuIncrement {
+            t: 0.01,
+            dt: 0.01,
+            dtheta_b: Vector3::zeros(),
+            dv_b: Vector3::zeros(),
+        };
+        for _ in 0..1000 {
+            a.add(&inc, false);
+        }
+        assert!(a.densities().is_none());
+        assert_eq!(density_in_use(1e-3, &Vector3::zeros()), 1e-3);
+        let d = density_in_use(1e-3, &Vector3::new(2e-3, 0.0, 0.0));
+        assert!((d - (6e-6f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert_eq!(density_in_use(1e-3, &Vector3::repeat(f64::NAN)), 1e-3);
+    }
+}
