@@ -354,3 +354,28 @@ fn a_new_column_header_mid_file_replaces_the_layout() {
     assert!(got[0].fix.vel.is_none());
     assert_eq!(got[1].fix.vel.unwrap().v_n.z, -3.0);
 }
+
+#[test]
+fn a_quality_written_as_a_decimal_is_the_same_quality() {
+    // GNSS_IMU's Python tools write `Q` as `1.0000000` (the walk0827 recording's .pos file).
+    let row = |q: &str, s: u32| {
+        format!("2018/08/02 08:34:{s:02}.000  30.5  114.3  22.0  {q}  8  1  1  2  0 0 0  0.0  0.0")
+    };
+    let text = format!(
+        "{LLH}\n{}\n{}\n{}\n",
+        row("1.0000000", 1),
+        row("0.0000000", 2),
+        row("2.0", 3)
+    );
+    let mut r = GnssReader::new(text.as_bytes(), "sol.pos", &GnssReadOptions::default()).unwrap();
+    let lines: Vec<u64> = r.by_ref().map(|x| x.unwrap().line).collect();
+    assert_eq!(lines, vec![2, 4]);
+    assert_eq!(r.stats().no_solution, 1);
+    for bad in ["1.5", "1.", "12.0", "x.0"] {
+        let e = read(&format!("{LLH}\n{}\n", row(bad, 1))).unwrap_err();
+        assert!(
+            e.to_string().contains("is not a solution quality"),
+            "{bad}: {e}"
+        );
+    }
+}

@@ -159,7 +159,7 @@ impl AidingConfig {
                 level_time_s: 10.0,
                 heading: HeadingSource::Auto,
                 max_gyrocompass_sigma: 3f64.to_radians(),
-                min_course_speed_mps: 3.0,
+                min_course_speed_mps: 1.0,
                 course_extra_sigma: 0.5f64.to_radians(),
             },
             gnss: GnssConfig {

@@ -290,7 +290,12 @@ impl<const N: usize> Aiding<N> {
             lv.n += 1;
             lv.time += rec.raw.dt;
         }
-        let levelled = lv.time >= cfg.align.level_time_s && lv.n > 0;
+        // Levelled after `level_time_s` at rest, or as soon as the vehicle moves after a
+        // shorter rest of at least `MIN_LEVEL_TIME_S` (levelling with the data there is: a
+        // rest cut short must not leave the alignment waiting for the next stop).
+        let levelled = lv.n > 0
+            && (lv.time >= cfg.align.level_time_s
+                || (!self.stationary && lv.time >= MIN_LEVEL_TIME_S));
         let Some(fix) = self.last_fix.filter(|_| levelled) else {
             if !self.stationary && !levelled {
                 lv.sum_f = Vector3::zeros();
@@ -421,7 +426,7 @@ impl<const N: usize> Aiding<N> {
         let cfg = &self.cfg;
         let (m1, m2) = self.history.two_motions(MOVING_START_SPAN_S)?;
         let min = cfg.align.min_course_speed_mps;
-        if m1.speed() < min || m2.speed() < min {
+        if m1.speed() < min || m2.speed() < min || m2.course_sigma() > MAX_COURSE_SIGMA {
             return None;
         }
         let dt = m2.t - m1.t;
@@ -479,7 +484,9 @@ impl<const N: usize> Aiding<N> {
                     let Some(m) = self.history.motion(MOVING_START_SPAN_S) else {
                         continue;
                     };
-                    if m.speed() < cfg.align.min_course_speed_mps {
+                    if m.speed() < cfg.align.min_course_speed_mps
+                        || m.course_sigma() > MAX_COURSE_SIGMA
+                    {
                         continue;
                     }
                     // The course holds at the velocity's time (the middle of the span for
@@ -667,3 +674,10 @@ impl<const N: usize> Aiding<N> {
 
 /// Stationary time after which the mean specific force is published as roll and pitch (s).
 const MIN_TILT_TIME_S: f64 = 1.0;
+
+/// Shortest rest that levelling uses when the vehicle moves before `level_time_s` (s).
+const MIN_LEVEL_TIME_S: f64 = 2.0;
+
+/// Largest course sigma that gives the heading (rad): 10 deg, well inside the small-angle
+/// error model, and refined by the running filter.
+pub(super) const MAX_COURSE_SIGMA: f64 = 10.0 * std::f64::consts::PI / 180.0;

@@ -19,9 +19,14 @@ use crate::earth::geodetic::radii;
 use crate::gnss::GnssFix;
 use crate::imu::ImuIncrement;
 
-/// Fixes kept (at 10 Hz, 1.6 s; at 1-4 Hz, several seconds: enough for two velocities a
-/// second apart from positions).
-const CAP: usize = 24;
+/// Fixes kept (at 10 Hz, 4.8 s; at 1-4 Hz, 12 s or more: enough for two velocities a few
+/// seconds apart from positions).
+const CAP: usize = 48;
+
+/// Course sigma (rad) at which a position difference is long enough.
+const COURSE_SIGMA_GOAL: f64 = 0.03;
+/// Longest position difference, in spans.
+const MAX_SPAN_FACTOR: f64 = 4.0;
 
 /// The IMU's motion since the start of the history, at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -143,13 +148,29 @@ impl FixHistory {
         self.len.checked_sub(1).map(|k| &self.fixes[k].0)
     }
 
-    /// The index of the newest fix at least `span` older than fix `k` (and at most `3 span`).
+    /// The fix to difference fix `k` with: the newest at least `span` older whose displacement
+    /// gives the course to [`COURSE_SIGMA_GOAL`], or failing that the oldest within
+    /// [`MAX_SPAN_FACTOR`] spans (a longer baseline for metre-level positions).
     fn partner(&self, k: usize, span: f64) -> Option<usize> {
-        let t = self.fixes[k].0.t;
-        (0..k)
-            .rev()
-            .find(|&j| t - self.fixes[j].0.t >= span)
-            .filter(|&j| t - self.fixes[j].0.t <= 3.0 * span)
+        let b = &self.fixes[k].0;
+        let mut best = None;
+        for j in (0..k).rev() {
+            let a = &self.fixes[j].0;
+            let dt = b.t - a.t;
+            if dt < span {
+                continue;
+            }
+            if dt > MAX_SPAN_FACTOR * span {
+                break;
+            }
+            best = Some(j);
+            let d = displacement(a, b).xy().norm();
+            let s = a.sigma_pos_n.xy().norm().hypot(b.sigma_pos_n.xy().norm());
+            if s <= COURSE_SIGMA_GOAL * d {
+                break;
+            }
+        }
+        best
     }
 
     /// The antenna velocity at fix `k`: its own, or from the positions `span` before it.
@@ -191,7 +212,7 @@ impl FixHistory {
             .rev()
             .find(|&j| newer.t - self.motion_at(j, span).map_or(f64::INFINITY, |m| m.t) >= span)?;
         let older = self.motion_at(j, span)?;
-        (newer.t - older.t <= 3.0 * span).then_some((older, newer))
+        (newer.t - older.t <= MAX_SPAN_FACTOR * span).then_some((older, newer))
     }
 
     /// The motion snapshot at time `t`, interpolated between the fixes' snapshots (or the

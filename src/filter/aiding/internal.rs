@@ -14,6 +14,12 @@ use crate::measurements::stationary::window_stats;
 use crate::measurements::{Aid, Prior, altitude, gnss, heading, nhc, zero_motion};
 use crate::mech::NavState;
 
+/// Sigma factor above which a kept GNSS position still counts towards a jump.
+const SUSPECT_SIGMA_FACTOR: f64 = 3.0;
+
+/// Time a GNSS jump must be held by consecutive rejected fixes before it is followed (s).
+const REACQUIRE_HOLD_S: f64 = 3.0;
+
 /// Horizontal GNSS speed below which the vehicle is taken to stand still (m/s), when the
 /// speed is known to better than a third of `zupt.max_gnss_speed_mps`.
 const STILL_SPEED_MPS: f64 = 0.1;
@@ -234,28 +240,61 @@ impl<const N: usize> Aiding<N> {
         match m {
             Aid::Gnss(raw) => {
                 let fix = self.scaled_fix(raw);
-                let gate = self.gates.dof3;
                 let lever = self.cfg.gnss.lever_arm_b;
                 if self.cfg.gnss.position {
-                    let inn = gnss::position::<N>(prior, &fix, &lever);
-                    let mut out = kf.fuse(&inn, gate);
-                    if matches!(out, UpdateOutcome::Rejected { .. }) {
-                        kf.gnss_rejects_in_row += 1;
-                        if kf.gnss_rejects_in_row >= self.cfg.gnss.reacquire_after {
-                            self.inflate_for(kf, &inn, fix.t);
-                            out = kf.fuse(&inn, f64::INFINITY);
-                            self.stats.reacquisitions += 1;
-                        }
+                    let mut inn = gnss::position::<N>(prior, &fix, &lever);
+                    let nis_raw = kf.nis(&inn);
+                    let w = self.robust.weigh(kf, &mut inn);
+                    if let (true, Some(nis)) = (w.is_finite(), nis_raw) {
+                        self.innovation.update(nis.min(self.robust.k1_squared()), 3);
+                        self.adapt_imu_noise();
                     }
+                    self.gnss_scale.0 = w;
+                    // A jump is followed once consistent fixes have held it for
+                    // `REACQUIRE_HOLD_S` (and `reacquire_after` of them came in): fixes
+                    // rejected, or kept with their sigma raised more than
+                    // `SUSPECT_SIGMA_FACTOR` times, in a row.
+                    let suspect = w > SUSPECT_SIGMA_FACTOR;
+                    if suspect {
+                        if kf.gnss_rejects_in_row == 0 {
+                            kf.gnss_first_reject = fix.t;
+                        }
+                        kf.gnss_rejects_in_row += 1;
+                    }
+                    let held = suspect
+                        && fix.t - kf.gnss_first_reject >= REACQUIRE_HOLD_S
+                        && kf.gnss_rejects_in_row >= self.cfg.gnss.reacquire_after;
+                    let out = if held {
+                        let raw_inn = gnss::position::<N>(prior, &fix, &lever);
+                        self.inflate_for(kf, &raw_inn, fix.t);
+                        self.stats.reacquisitions += 1;
+                        kf.fuse(&raw_inn, f64::INFINITY)
+                    } else if w.is_infinite() {
+                        UpdateOutcome::Rejected {
+                            nis: nis_raw.unwrap_or(f64::INFINITY),
+                        }
+                    } else {
+                        kf.fuse(&inn, f64::INFINITY)
+                    };
                     if let UpdateOutcome::Accepted { .. } = out {
-                        kf.gnss_rejects_in_row = 0;
+                        if !suspect {
+                            kf.gnss_rejects_in_row = 0;
+                        }
                         kf.last_gnss_accept = fix.t;
                     }
                     self.stats.gnss_pos.count(&out);
                 }
                 if self.cfg.gnss.velocity {
-                    if let Some(inn) = gnss::velocity::<N>(prior, &fix, &lever) {
-                        let out = kf.fuse(&inn, gate);
+                    if let Some(mut inn) = gnss::velocity::<N>(prior, &fix, &lever) {
+                        let w = self.robust.weigh(kf, &mut inn);
+                        self.gnss_scale.1 = w;
+                        let out = if w.is_infinite() {
+                            UpdateOutcome::Rejected {
+                                nis: kf.nis(&inn).unwrap_or(f64::INFINITY),
+                            }
+                        } else {
+                            kf.fuse(&inn, f64::INFINITY)
+                        };
                         self.stats.gnss_vel.count(&out);
                     }
                 }

@@ -64,6 +64,8 @@ pub(super) struct KfState<const N: usize> {
     pub last_applied: u64,
     pub last_gnss_accept: f64,
     pub gnss_rejects_in_row: u32,
+    /// Time of the first of the current run of rejected GNSS positions.
+    pub gnss_first_reject: f64,
     pub last_zupt: f64,
     pub last_nhc: f64,
     pub last_height: f64,
@@ -92,6 +94,7 @@ impl<const N: usize> KfState<N> {
             last_applied: applied,
             last_gnss_accept: f64::NEG_INFINITY,
             gnss_rejects_in_row: 0,
+            gnss_first_reject: f64::NAN,
             last_zupt: f64::NEG_INFINITY,
             last_nhc: f64::NEG_INFINITY,
             last_height: f64::NEG_INFINITY,
@@ -176,6 +179,15 @@ impl<const N: usize> KfState<N> {
             self.updated = true;
         }
         out
+    }
+
+    /// The normalised innovation squared of `inn` against the current estimate, without
+    /// updating (`None` when `S` is singular or a value is not finite).
+    pub fn nis<const M: usize>(&self, inn: &Innovation<M, N>) -> Option<f64> {
+        let r = self.residual_of(inn);
+        let s = inn.h * self.p * inn.h.transpose() + inn.r;
+        let nis = (r.transpose() * s.try_inverse()? * r)[(0, 0)];
+        (nis.is_finite() && nis >= 0.0).then_some(nis)
     }
 
     /// The part of `inn.y` not explained by the current estimate (for covariance inflation).

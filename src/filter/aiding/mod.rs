@@ -23,6 +23,7 @@ mod course;
 mod internal;
 mod kf;
 mod noise;
+mod robust;
 
 use std::collections::VecDeque;
 
@@ -191,6 +192,12 @@ pub struct Aiding<const N: usize> {
     allan: noise::RestAllan,
     /// Gyro bias and its per-axis variance from the mean rate at rest (levelling).
     rest_gyro: Option<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)>,
+    /// Robust (IGG-III) weights of the GNSS measurements.
+    robust: robust::Robust,
+    /// Sigma factors of the latest GNSS position and velocity (robust weights).
+    gnss_scale: (f64, f64),
+    /// Online factor on the IMU noise from the GNSS innovations.
+    innovation: noise::InnovationScale,
 }
 
 /// Averaging time of the rest noise measurement (s): between the usual GNSS intervals of 0.1
@@ -245,6 +252,9 @@ impl<const N: usize> Aiding<N> {
             rest: RestLevel::default(),
             allan: noise::RestAllan::new(NOISE_TAU_S),
             rest_gyro: None,
+            robust: robust::Robust::new(3, cfg.gnss.gate_prob),
+            gnss_scale: (1.0, 1.0),
+            innovation: noise::InnovationScale::default(),
         }
     }
 
@@ -486,17 +496,24 @@ impl<const N: usize> Aiding<N> {
         NoiseScale {
             gyro: ratio(self.model.imu.gyro.white, self.cfg.imu.gyro.white),
             accel: ratio(self.model.imu.accel.white, self.cfg.imu.accel.white),
-            ..NoiseScale::ONE
+            gnss_pos: self.gnss_scale.0,
+            gnss_vel: self.gnss_scale.1,
         }
     }
 
     /// Takes the IMU white noise measured at rest into the filter's model (never below the
     /// configured densities).
+    ///
+    /// The online factor from the innovations multiplies both.
     fn adapt_imu_noise(&mut self) {
+        let (mut g, mut a) = (self.cfg.imu.gyro.white, self.cfg.imu.accel.white);
         if let Some((n_w, n_f)) = self.allan.densities() {
-            self.model.imu.gyro.white = noise::density_in_use(self.cfg.imu.gyro.white, &n_w);
-            self.model.imu.accel.white = noise::density_in_use(self.cfg.imu.accel.white, &n_f);
+            g = noise::density_in_use(g, &n_w);
+            a = noise::density_in_use(a, &n_f);
         }
+        let k = self.innovation.factor().sqrt();
+        self.model.imu.gyro.white = g * k;
+        self.model.imu.accel.white = a * k;
     }
 
     /// Notes a GNSS fix taken in (every phase).

@@ -199,3 +199,124 @@ mod tests {
         assert_eq!(density_in_use(1e-3, &Vector3::repeat(f64::NAN)), 1e-3);
     }
 }
+
+/// Largest factor [`InnovationScale`] puts on the noise variance.
+pub(super) const MAX_Q_FACTOR: f64 = 1e4;
+/// Gain of the log-variance integrator per GNSS position (about 50 fixes to move by e).
+const Q_GAIN: f64 = 0.02;
+
+/// Online noise adaptation from the GNSS position innovations (covariance matching: Mehra,
+/// "Approaches to adaptive filtering", IEEE TAC 1972; Mohamed and Schwarz, "Adaptive Kalman
+/// filtering for INS/GPS", Journal of Geodesy 73, 1999): a consistent filter's normalised
+/// innovation squared has the mean `m` (the measurement dimension). When the innovations are
+/// larger than the filter predicts, the prediction (the IMU noise driving it) is too small.
+/// Rather than solving for `Q` from the sample covariance (which can go negative and needs a
+/// long window), the factor `q` on the IMU noise variance follows the log-ratio,
+/// `log q += g log(NIS / m)`, clamped to `[1, MAX_Q_FACTOR]`: it settles where the mean
+/// log-NIS matches that of the chi-square, never below the measured or datasheet noise, and it
+/// is always finite and positive. Only fixes the robust weighting keeps take part (an outlier
+/// says nothing of `Q`), each with its NIS capped at the robust threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(super) struct InnovationScale {
+    log_q: f64,
+}
+
+impl InnovationScale {
+    /// Takes one innovation of dimension `m` with normalised square `nis`.
+    pub fn update(&mut self, nis: f64, m: usize) {
+        if !nis.is_finite() || nis < 0.0 || m == 0 {
+            return;
+        }
+        // E[log(chi2_m / m)] is below 0 (Jensen): for m = 3 it is -0.3634 (psi(3/2) - log(3/2)),
+        // so a consistent filter leaves the integrator where it is.
+        let expected = log_chi2_mean_over_m(m);
+        let step = Q_GAIN * ((nis.max(1e-6) / m as f64).ln() - expected);
+        self.log_q = (self.log_q + step).clamp(0.0, MAX_Q_FACTOR.ln());
+    }
+
+    /// The factor on the IMU white-noise variance (1 to [`MAX_Q_FACTOR`]).
+    pub fn factor(&self) -> f64 {
+        self.log_q.exp()
+    }
+}
+
+/// `E[log(X / m)]` for `X` chi-square with `m` degrees of freedom: `psi(m/2) + log(2/m)`.
+fn log_chi2_mean_over_m(m: usize) -> f64 {
+    // psi(k/2) by recurrence from psi(1/2) = -gamma - 2 ln 2 and psi(1) = -gamma.
+    const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
+    let mut psi = if m % 2 == 0 {
+        -EULER_GAMMA
+    } else {
+        -EULER_GAMMA - 2.0 * std::f64::consts::LN_2
+    };
+    let mut x = if m % 2 == 0 { 1.0 } else { 0.5 };
+    while x < m as f64 / 2.0 - 1e-9 {
+        psi += 1.0 / x;
+        x += 1.0;
+    }
+    psi + (2.0 / m as f64).ln()
+}
+
+#[cfg(test)]
+mod innovation_tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_distr::StandardNormal;
+
+    #[test]
+    fn digamma_recurrence_matches_published_values() {
+        // psi(3/2) = 2 - gamma - 2 ln 2 = 0.03649; E[log(chi2_3 / 3)] = psi(3/2) + ln(2/3).
+        assert!(
+            (log_chi2_mean_over_m(3) - (0.036_489_973_978_576_5 + (2f64 / 3.0).ln())).abs() < 1e-12
+        );
+        // psi(1) + ln 2 = ln 2 - gamma for m = 2.
+        assert!(
+            (log_chi2_mean_over_m(2) - (std::f64::consts::LN_2 - 0.577_215_664_901_532_9)).abs()
+                < 1e-12
+        );
+    }
+
+    fn run(scale2: f64, n: usize) -> f64 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut a = InnovationScale::default();
+        for _ in 0..n {
+            let nis: f64 = (0..3)
+                .map(|_| rng.sample::<f64, _>(StandardNormal).powi(2) * scale2)
+                .sum();
+            a.update(nis, 3);
+        }
+        a.factor()
+    }
+
+    #[test]
+    fn consistent_innovations_leave_the_noise_alone_and_large_ones_raise_it() {
+        // Consistent: the factor stays near 1 (its floor).
+        assert!(run(1.0, 5000) < 1.5);
+        // Innovations 4x the predicted variance: the factor rises (the integrator has no
+        // feedback here, so it runs to its cap: in the filter the growing Q brings NIS back).
+        assert!(run(4.0, 200) > 10.0);
+    }
+
+    #[test]
+    fn adversarial_innovations_never_give_a_bad_factor() {
+        let mut a = InnovationScale::default();
+        for nis in [
+            f64::NAN,
+            f64::INFINITY,
+            -1.0,
+            0.0,
+            1e300,
+            1e-300,
+            f64::MIN_POSITIVE,
+        ] {
+            for _ in 0..1000 {
+                a.update(nis, 3);
+                let f = a.factor();
+                assert!(
+                    f.is_finite() && (1.0..=MAX_Q_FACTOR).contains(&f),
+                    "{nis}: {f}"
+                );
+            }
+        }
+    }
+}

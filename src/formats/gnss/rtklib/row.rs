@@ -28,10 +28,17 @@ impl Layout {
             });
         }
         if let Some(q) = self.quality {
-            match f[q] {
-                b"0" | b"7" => return Ok(Row::NoSolution),
-                b"1" | b"2" | b"3" | b"4" | b"5" | b"6" => {}
-                t => return Err(bad(q, "Q", t, "is not a solution quality 0-7")),
+            // Some writers (GNSS_IMU's Python tools among them) print Q as a decimal,
+            // `1.0000000`: an integral value is the same quality.
+            let digit = match f[q] {
+                [d] => Some(*d),
+                [d, b'.', zeros @ ..] if zeros.iter().all(|z| *z == b'0') => Some(*d),
+                _ => None,
+            };
+            match digit {
+                Some(b'0' | b'7') => return Ok(Row::NoSolution),
+                Some(b'1'..=b'6') => {}
+                _ => return Err(bad(q, "Q", f[q], "is not a solution quality 0-7")),
             }
         }
         let time = self.time(&f, rules)?;
