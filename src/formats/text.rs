@@ -41,6 +41,12 @@ pub struct Lines<R> {
     buf: Vec<u8>,
     line_no: u64,
     file: String,
+    /// Bytes read so far: the offset just past the current line and its line end.
+    offset: u64,
+    /// Lines read so far that end in a bare `\n` (no `\r` before it).
+    bare_lf: u64,
+    /// The current line ends in `\n` (false only for a last line cut short).
+    terminated: bool,
 }
 
 impl<R: BufRead> Lines<R> {
@@ -51,6 +57,9 @@ impl<R: BufRead> Lines<R> {
             buf: Vec::with_capacity(256),
             line_no: 0,
             file: file.into(),
+            offset: 0,
+            bare_lf: 0,
+            terminated: false,
         }
     }
 
@@ -69,6 +78,24 @@ impl<R: BufRead> Lines<R> {
         &self.buf
     }
 
+    /// Byte offset in the file just past the current line and its line ending (the number of
+    /// bytes read so far, blank and comment lines included).
+    pub fn end_offset(&self) -> u64 {
+        self.offset
+    }
+
+    /// Number of lines read so far (through the current one, blank and comment lines included)
+    /// that end in a bare `\n` rather than `\r\n`.
+    pub fn bare_lf_count(&self) -> u64 {
+        self.bare_lf
+    }
+
+    /// True when the current line ends in `\n`; false for a last line without a line ending
+    /// (a record a logger cut short).
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+
     /// Moves to the next content line; `Ok(false)` at the end of the file.
     pub fn advance(&mut self) -> Result<bool, ReadError> {
         loop {
@@ -84,10 +111,14 @@ impl<R: BufRead> Lines<R> {
                 return Ok(false);
             }
             self.line_no += 1;
-            if self.buf.last() == Some(&b'\n') {
+            self.offset += n as u64;
+            self.terminated = self.buf.last() == Some(&b'\n');
+            if self.terminated {
                 self.buf.pop();
                 if self.buf.last() == Some(&b'\r') {
                     self.buf.pop();
+                } else {
+                    self.bare_lf += 1;
                 }
             }
             match self.buf.iter().find(|b| !b.is_ascii_whitespace()) {
@@ -280,6 +311,31 @@ mod tests {
         assert_eq!((l.line(), l.line_no()), (&b"1 2"[..], 4));
         assert!(l.advance().unwrap());
         assert_eq!((l.line(), l.line_no()), (&b"3 4"[..], 6));
+        assert!(!l.advance().unwrap());
+    }
+
+    #[test]
+    fn lines_count_bytes_and_line_ends() {
+        // Offsets count every byte, blank lines and `\r` included.
+        let text = b"ab\r\n\ncd\nef";
+        let mut l = Lines::new(&text[..], "x");
+        assert!(l.advance().unwrap());
+        assert_eq!(
+            (l.end_offset(), l.bare_lf_count(), l.terminated()),
+            (4, 0, true)
+        );
+        assert!(l.advance().unwrap());
+        assert_eq!(l.line(), b"cd");
+        assert_eq!(
+            (l.end_offset(), l.bare_lf_count(), l.terminated()),
+            (8, 2, true)
+        );
+        assert!(l.advance().unwrap());
+        assert_eq!(l.line(), b"ef");
+        assert_eq!(
+            (l.end_offset(), l.bare_lf_count(), l.terminated()),
+            (10, 2, false)
+        );
         assert!(!l.advance().unwrap());
     }
 }
