@@ -84,6 +84,10 @@ pub enum LineError {
     /// bytes), or the `nmea` crate cannot parse it.
     #[error("NMEA: {0}")]
     Nmea(String),
+    /// A sample's time does not follow the previous sample's: it repeats it, runs backwards or
+    /// jumps far ahead (an IMU log's tick counter; the message gives the ticks and lines).
+    #[error("IMU interval: {0}")]
+    Interval(String),
     /// The checksum of an NMEA sentence (XOR of the bytes between `$` and `*`) is not the one
     /// written after the `*`.
     #[error("NMEA checksum mismatch: computed {computed:02X}, sentence says {found:02X}")]

@@ -10,6 +10,8 @@
 //!   fixed decimals, [`NavReader`].
 //! - [`gnss`]: GNSS fixes from our `gnss.csv`, KF-GINS GNSS text, RTKLIB `.pos` and NMEA 0183
 //!   logs; streaming [`GnssReader`] with format detection and [`GnssReadOptions`].
+//! - [`rtklib_imu`]: an IMU logged by RTKLIB (CSV in g and deg/s with a millisecond counter,
+//!   plus its `.tag` time-tag file) in GPS time and body axes (`navd-convert rtklib-imu`).
 //! - [`skip`]: lenient mode shared by the readers (malformed lines skipped and counted).
 //! - [`error`]: [`ReadError`] (file, line and reason) and [`WriteError`].
 //! - [`text`]: the line machinery under every reader; [`fixed`]: number formatting.
@@ -28,6 +30,7 @@ pub mod gnss;
 pub mod imu;
 pub mod nav;
 mod out;
+pub mod rtklib_imu;
 pub mod skip;
 pub mod solution;
 pub mod text;
