@@ -421,7 +421,8 @@ fn the_command_line_converts_the_walk_and_refuses_a_reflection() {
             .output()
             .unwrap()
     };
-    // The tag defaults to the log's name with `.tag`; the config file gives the same rotation.
+    // The tag defaults to the log's name with `.tag`; the example configuration and the matrix
+    // give the same rotation.
     let o = run(&["--rpy-deg", "180,0,-90"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let read = || -> Vec<_> {
@@ -432,11 +433,7 @@ fn the_command_line_converts_the_walk_and_refuses_a_reflection() {
     };
     let a = read();
     assert_eq!(a.len(), 20_455);
-    let cfg = write(
-        dir.path(),
-        "walk.toml",
-        b"[axes]\nrpy_deg = [180.0, 0.0, -90.0]\n",
-    );
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/rtklib_imu_walk0827.toml");
     let o = run(&["--config", cfg.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(read(), a);
