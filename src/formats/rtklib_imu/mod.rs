@@ -25,10 +25,11 @@
 //! ([`crate::formats::ImuFormat::CsvRates`]): each sample carries its own time, so its
 //! interval is exactly the fitted one, and [`crate::imu::IncrementBuilder`] integrates it by
 //! the trapezoidal rule over that interval. The counter's 1 ms quantisation makes a sample's
-//! time wrong by up to 0.5 ms; in the trapezoidal sum that error moves weight between two
-//! neighbouring intervals instead of adding up (the sum over a run telescopes to `w dt_err` at
-//! its ends), so it does not accumulate as noise. Increments computed here would need the same
-//! rule and lose the raw samples.
+//! time wrong by up to 0.5 ms; in the trapezoidal sum an error `d_j` of time `t_j` lengthens
+//! one interval and shortens the next, changing the integral by `(w_{j-1} - w_{j+1}) d_j / 2`:
+//! the rate's change over one step times `d_j`, not `w d_j`, so it does not accumulate as
+//! noise (only the first and last sample's errors count fully). Increments computed here would
+//! need the same rule and lose the raw samples.
 
 pub mod axes;
 pub mod clock;

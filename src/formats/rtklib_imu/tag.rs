@@ -15,8 +15,9 @@
 //! A record is written after each write to the log: `tick_ms` is the computer's tick at that
 //! write minus `tick_f` (milliseconds since the opening), `file_position` the size of the log
 //! after it, so the bytes before `file_position` were all in the log `tick_ms` after the
-//! opening. RTKLIB's `::P=8` option (8-byte positions, 12-byte records) is not supported: its
-//! records read as 8-byte ones do not advance and are refused.
+//! opening. RTKLIB's `::P=8` option (8-byte positions, 12-byte records) is not supported: read
+//! as 8-byte records, their ticks run back (the high word of a position reads as a tick of 0)
+//! and the file is refused.
 
 use super::RtklibImuError;
 
