@@ -38,6 +38,9 @@ pub struct FilterSection {
     pub covariance_decimation: Option<usize>,
     /// NIS gate probability of altitude and heading updates.
     pub scalar_gate_probability: Option<f64>,
+    /// Adapt the IMU noise to what the filter faces (measured at rest and from the GNSS
+    /// innovations), never below the datasheet; false keeps the datasheet noise as it is.
+    pub adaptive_noise: Option<bool>,
 }
 
 /// `[imu]`: the filter's model of the IMU.
@@ -283,6 +286,7 @@ impl AidingSections<'_> {
             set(&mut c.apply_delay_s, f.apply_delay_s);
             set(&mut c.cov_decimation, f.covariance_decimation);
             set(&mut c.scalar_gate_prob, f.scalar_gate_probability);
+            set(&mut c.adaptive_noise, f.adaptive_noise);
         }
         positive(c.horizon_s, "filter.horizon_s", &invalid)?;
         non_negative(c.apply_delay_s, "filter.apply_delay_s", &invalid)?;

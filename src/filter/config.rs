@@ -136,6 +136,8 @@ pub struct AidingConfig {
     /// Length of the windows over which the degree of observability of each state is
     /// measured (s); 0 turns the measurement off.
     pub observability_window_s: f64,
+    /// Adapt the IMU noise (rest statistics, GNSS innovations); the datasheet is the floor.
+    pub adaptive_noise: bool,
     /// Known-height aiding, when on.
     pub known_height: Option<KnownHeight>,
 }
@@ -195,6 +197,7 @@ impl AidingConfig {
             },
             scalar_gate_prob: 0.9999,
             observability_window_s: 10.0,
+            adaptive_noise: true,
             known_height: None,
         }
     }

@@ -506,6 +506,9 @@ impl<const N: usize> Aiding<N> {
     ///
     /// The online factor from the innovations multiplies both.
     fn adapt_imu_noise(&mut self) {
+        if !self.cfg.adaptive_noise {
+            return;
+        }
         let (mut g, mut a) = (self.cfg.imu.gyro.white, self.cfg.imu.accel.white);
         if let Some((n_w, n_f)) = self.allan.densities() {
             g = noise::density_in_use(g, &n_w);
