@@ -163,6 +163,10 @@ pub struct IncrementBuilder {
     limits: ImuLimits,
     prev: Option<ImuSample>,
     rejects: RejectCounts,
+    /// The stream's sample period, a running mean of the accepted intervals (s).
+    typical_dt: Option<f64>,
+    /// An increment was rejected without a usable time: the next one's start is unknown.
+    start_unknown: bool,
 }
 
 impl IncrementBuilder {
@@ -172,6 +176,8 @@ impl IncrementBuilder {
             limits,
             prev: None,
             rejects: RejectCounts::default(),
+            typical_dt: None,
+            start_unknown: false,
         }
     }
 
@@ -209,6 +215,14 @@ impl IncrementBuilder {
                             ..*s
                         });
                     }
+                    // An increment whose time cannot be used (it runs backwards or is not a
+                    // number) still held the data of one sample period: the next increment
+                    // starts where it ended, which is not known.
+                    SampleError::TimeNotIncreasing { .. } | SampleError::NonFinite { .. }
+                        if s.kind == SampleKind::Increments =>
+                    {
+                        self.start_unknown = true;
+                    }
                     _ => {}
                 }
                 Err(e)
@@ -240,12 +254,26 @@ impl IncrementBuilder {
             return Err(SampleError::GapTooLong { t: s.t, dt });
         }
         let inc = match s.kind {
-            SampleKind::Increments => ImuIncrement {
-                t: s.t,
-                dt,
-                dtheta_b: s.gyro,
-                dv_b: s.accel,
-            },
+            SampleKind::Increments => {
+                // After a rejected increment the interval's start is unknown, and taking it
+                // from the last accepted sample would count the rejected one's period twice
+                // (its data is not in this increment): an increment holds one sample period
+                // of data, so its length is the stream's period (the time in between is not
+                // integrated; at rest that costs nothing, where twice the length would
+                // integrate gravity over data that is not there).
+                let own = if std::mem::take(&mut self.start_unknown) {
+                    self.typical_dt.map_or(dt, |p| dt.min(p))
+                } else {
+                    self.typical_dt = Some(self.typical_dt.map_or(dt, |p| p + 0.05 * (dt - p)));
+                    dt
+                };
+                ImuIncrement {
+                    t: s.t,
+                    dt: own,
+                    dtheta_b: s.gyro,
+                    dv_b: s.accel,
+                }
+            }
             SampleKind::Rates => ImuIncrement {
                 t: s.t,
                 dt,
@@ -356,13 +384,44 @@ mod tests {
         // Out of range: same. A non-finite time cannot end an interval.
         assert!(b.push(&inc(0.020, 1e3)).is_err());
         assert!((b.push(&inc(0.025, -0.049)).unwrap().unwrap().dt - 0.005).abs() < 1e-15);
+        // A non-finite time leaves the next start unknown: one sample period (5 ms), not the
+        // 10 ms since the last accepted sample (the data of the first 5 ms was in the
+        // rejected increment).
         assert!(b.push(&inc(f64::NAN, -0.049)).is_err());
-        assert!((b.push(&inc(0.035, -0.049)).unwrap().unwrap().dt - 0.010).abs() < 1e-15);
+        assert!((b.push(&inc(0.035, -0.049)).unwrap().unwrap().dt - 0.005).abs() < 1e-15);
         // Rates keep interpolating across a rejected sample.
         let mut b = IncrementBuilder::new(ImuLimits::default());
         b.push(&rate(0.0, 0.1)).unwrap();
         assert!(b.push(&rate(0.01, f64::NAN)).is_err());
         assert!((b.push(&rate(0.02, 0.1)).unwrap().unwrap().dt - 0.02).abs() < 1e-15);
+    }
+
+    #[test]
+    fn an_increment_after_one_stamped_backwards_is_one_period_long() {
+        // At rest at 200 Hz, each increment holds 5 ms of gravity's reaction. A driver stamps
+        // one sample 50 ms backwards: it is rejected, and the next increment, which holds 5 ms
+        // of data, must not be integrated over the 10 ms since the last accepted sample
+        // (that would halve its specific force: a 5 cm/s vertical velocity error).
+        let g = 9.80665;
+        let inc = |t: f64| ImuSample {
+            t,
+            gyro: Vector3::zeros(),
+            accel: Vector3::new(0.0, 0.0, -g * 0.005),
+            kind: SampleKind::Increments,
+        };
+        let mut b = IncrementBuilder::new(ImuLimits::default());
+        for k in 0..=200 {
+            b.push(&inc(k as f64 * 0.005)).unwrap();
+        }
+        assert!(matches!(
+            b.push(&inc(1.005 - 0.050)),
+            Err(SampleError::TimeNotIncreasing { .. })
+        ));
+        let next = b.push(&inc(1.010)).unwrap().unwrap();
+        assert!((next.f_b().z + g).abs() < 1e-9, "{}", next.f_b().z);
+        // And the stream goes on with its own intervals.
+        let after = b.push(&inc(1.015)).unwrap().unwrap();
+        assert!((after.dt - 0.005).abs() < 1e-12);
     }
 
     #[test]

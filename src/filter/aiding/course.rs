@@ -290,8 +290,10 @@ mod tests {
         let m = h.motion(1.0).unwrap();
         assert!(!m.measured);
         assert!((m.t - 1.5).abs() < 1e-12, "{}", m.t);
-        assert!((m.speed() - 5.0).abs() < 1e-6, "{}", m.speed());
-        assert!((m.course() - 45f64.to_radians()).abs() < 1e-6);
+        // The fixes were laid out with the origin's radii, the displacement uses the first
+        // fix's: a few 1e-7 of relative difference.
+        assert!((m.speed() - 5.0).abs() < 1e-5, "{}", m.speed());
+        assert!((m.course() - 45f64.to_radians()).abs() < 1e-5);
         // sqrt(2) 2 cm over 1 s.
         assert!((m.sigma_v_n.x - 0.02 * 2f64.sqrt()).abs() < 1e-12);
         let (a, b) = h.two_motions(1.0).unwrap();

@@ -14,6 +14,9 @@ use crate::measurements::stationary::window_stats;
 use crate::measurements::{Aid, Prior, altitude, gnss, heading, nhc, zero_motion};
 use crate::mech::NavState;
 
+/// Time after which ZUPTs refused at rest are forced through (s).
+const ZUPT_RECOVER_S: f64 = 1.0;
+
 /// Sigma factor above which a kept GNSS position still counts towards a jump.
 const SUSPECT_SIGMA_FACTOR: f64 = 3.0;
 
@@ -183,7 +186,29 @@ impl<const N: usize> Aiding<N> {
         let speed = (rec.state.v_n + kf.dx.fixed_rows::<3>(VEL)).norm();
         if zupt_due && self.cfg.zupt.enabled && speed <= self.cfg.zupt.max_speed_mps {
             let gate = self.gates.dof3;
-            let out = kf.fuse(&zero_motion::zupt(&prior, self.cfg.zupt.sigma_mps), gate);
+            let inn = zero_motion::zupt(&prior, self.cfg.zupt.sigma_mps);
+            let mut out = kf.fuse(&inn, gate);
+            // A ZUPT the gate keeps refusing while the detector (independently of the filter)
+            // calls the vehicle still means the velocity estimate is wrong, not the rest:
+            // after `ZUPT_RECOVER_S` of refusals the velocity covariance takes the residual
+            // and the update is applied, as GNSS re-acquires after a jump.
+            if matches!(out, UpdateOutcome::Rejected { .. }) {
+                if kf.zupt_rejects_in_row == 0 {
+                    kf.zupt_first_reject = rec.raw.t;
+                }
+                kf.zupt_rejects_in_row += 1;
+                if rec.raw.t - kf.zupt_first_reject >= ZUPT_RECOVER_S {
+                    let r = kf.residual_of(&inn);
+                    for k in 0..3 {
+                        kf.p[(VEL + k, VEL + k)] += r[k] * r[k];
+                    }
+                    out = kf.fuse(&inn, f64::INFINITY);
+                    self.stats.reacquisitions += 1;
+                    kf.zupt_rejects_in_row = 0;
+                }
+            } else {
+                kf.zupt_rejects_in_row = 0;
+            }
             self.stats.zupt.count(&out);
             if self.cfg.zupt.zaru {
                 let w = self.window_w_mean;

@@ -66,6 +66,9 @@ pub(super) struct KfState<const N: usize> {
     pub gnss_rejects_in_row: u32,
     /// Time of the first of the current run of rejected GNSS positions.
     pub gnss_first_reject: f64,
+    /// ZUPTs refused in a row, and the time of the first.
+    pub zupt_rejects_in_row: u32,
+    pub zupt_first_reject: f64,
     pub last_zupt: f64,
     pub last_nhc: f64,
     pub last_height: f64,
@@ -95,6 +98,8 @@ impl<const N: usize> KfState<N> {
             last_gnss_accept: f64::NEG_INFINITY,
             gnss_rejects_in_row: 0,
             gnss_first_reject: f64::NAN,
+            zupt_rejects_in_row: 0,
+            zupt_first_reject: f64::NAN,
             last_zupt: f64::NEG_INFINITY,
             last_nhc: f64::NEG_INFINITY,
             last_height: f64::NEG_INFINITY,

@@ -176,8 +176,10 @@ mod tests {
         let mean_max = amp / (50.0 * (std::f64::consts::PI * f * dt).sin());
         let bound = (0.5f64 * 0.5).sqrt() * 2.0 * mean_max;
         assert!(n_w[1] <= bound, "{} > {}", n_w[1], bound);
-        // ... and far below what the per-sample variance would claim, s sqrt(dt).
-        assert!(n_w[1] < 0.2 * (amp / 2f64.sqrt()) * dt.sqrt());
+        // ... which, even in this worst case (13.5 cycles per chunk, so consecutive means
+        // alternate in sign), is less than 0.4 of what the per-sample variance would claim as
+        // white noise, s sqrt(dt).
+        assert!(n_w[1] < 0.4 * (amp / 2f64.sqrt()) * dt.sqrt());
     }
 
     #[test]
@@ -236,7 +238,7 @@ impl InnovationScale {
 
     /// The factor on the IMU white-noise variance (1 to [`MAX_Q_FACTOR`]).
     pub fn factor(&self) -> f64 {
-        self.log_q.exp()
+        self.log_q.exp().clamp(1.0, MAX_Q_FACTOR)
     }
 }
 
@@ -269,11 +271,8 @@ mod innovation_tests {
         assert!(
             (log_chi2_mean_over_m(3) - (0.036_489_973_978_576_5 + (2f64 / 3.0).ln())).abs() < 1e-12
         );
-        // psi(1) + ln 2 = ln 2 - gamma for m = 2.
-        assert!(
-            (log_chi2_mean_over_m(2) - (std::f64::consts::LN_2 - 0.577_215_664_901_532_9)).abs()
-                < 1e-12
-        );
+        // m = 2: chi2_2 / 2 is a unit exponential, E[log] = -gamma.
+        assert!((log_chi2_mean_over_m(2) + 0.577_215_664_901_532_9).abs() < 1e-12);
     }
 
     fn run(scale2: f64, n: usize) -> f64 {
@@ -316,6 +315,69 @@ mod innovation_tests {
                     f.is_finite() && (1.0..=MAX_Q_FACTOR).contains(&f),
                     "{nis}: {f}"
                 );
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod property_tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn any_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            proptest::num::f64::ANY,
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(-0.0),
+            0.0..1e3f64,
+            1e-300..1e-200f64,
+        ]
+    }
+
+    proptest! {
+        /// Whatever the innovations, the factor on the noise is finite and in [1, cap]: the
+        /// adaptation never drives a variance to zero, negative or non-finite.
+        #[test]
+        fn innovation_scale_stays_finite_and_bounded(
+            seq in proptest::collection::vec((any_f64(), 0usize..6), 0..400)
+        ) {
+            let mut a = InnovationScale::default();
+            for (nis, m) in seq {
+                a.update(nis, m);
+                let f = a.factor();
+                prop_assert!(f.is_finite() && (1.0..=MAX_Q_FACTOR).contains(&f), "{}", f);
+            }
+        }
+
+        /// Adversarial IMU increments at rest never give a non-finite or negative density, and
+        /// the density in use never falls below the floor.
+        #[test]
+        fn rest_allan_densities_stay_finite_and_above_the_floor(
+            seq in proptest::collection::vec((any_f64(), any_f64(), any_f64(), any::<bool>()), 0..600),
+            floor in 1e-9..1e-1f64,
+        ) {
+            let mut a = RestAllan::new(0.05);
+            for (w, f, dt, still) in seq {
+                a.add(
+                    &ImuIncrement {
+                        t: 0.0,
+                        dt: dt.abs().min(0.02),
+                        dtheta_b: Vector3::repeat(w),
+                        dv_b: Vector3::repeat(f),
+                    },
+                    still,
+                );
+                if let Some((n_w, n_f)) = a.densities() {
+                    for n in n_w.iter().chain(n_f.iter()) {
+                        prop_assert!(n.is_finite() && *n >= 0.0, "{}", n);
+                    }
+                    let g = density_in_use(floor, &n_w);
+                    let h = density_in_use(floor, &n_f);
+                    prop_assert!(g.is_finite() && g >= floor, "{}", g);
+                    prop_assert!(h.is_finite() && h >= floor, "{}", h);
+                }
             }
         }
     }
