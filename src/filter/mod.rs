@@ -9,6 +9,7 @@
 
 pub mod aiding;
 pub mod config;
+pub mod epoch;
 pub mod navigator;
 pub mod nominal;
 pub mod records;

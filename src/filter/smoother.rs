@@ -21,7 +21,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::aiding::FilteredEpoch;
+use super::epoch::FilteredEpoch;
 use super::records::split_error;
 
 /// One grid point of the forward pass.

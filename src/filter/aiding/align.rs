@@ -20,7 +20,6 @@ use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 
 use super::Aiding;
 use super::PhaseKind;
-use super::internal::interpolate;
 use super::kf::KfState;
 use super::{AlignStatus, AligningEstimate};
 use crate::align::{
@@ -30,7 +29,7 @@ use crate::attitude::Euler;
 use crate::earth::{earth_rate_n, gravity_n, normal_gravity};
 use crate::errstate::layout::{ATT, BA, BG, POS, VEL};
 use crate::filter::config::{AidingConfig, HeadingSource};
-use crate::filter::records::{CorrectionKind, EpochRecord};
+use crate::filter::records::{CorrectionKind, EpochRecord, interpolate};
 use crate::filter::sensors::SensorEstimates;
 use crate::gnss::GnssFix;
 use crate::measurements::Aid;

@@ -18,12 +18,17 @@
 //! value at the epoch it was applied and the value sent (the part carried over `apply_delay_s`
 //! with the extrapolated transition matrix). The residual is issued with the next correction.
 
+// Layers, each using only those below it (besides the `Aiding` they extend):
+// `align` (start-up: `course` for the GNSS course and the moving start) and `running` (the
+// running filter's step: measurements, constraints, `robust` weights, `noise` adaptation)
+// over `kf` (the Kalman state and its elementary operations), over the smoother's log
+// (`filter::smoother`) and the plain values `filter::{epoch, status, records}`.
 mod align;
 mod course;
-mod internal;
 mod kf;
 mod noise;
 mod robust;
+mod running;
 
 use std::collections::VecDeque;
 
@@ -31,15 +36,14 @@ use nalgebra::{SMatrix, SVector};
 
 use super::config::AidingConfig;
 use super::records::{Correction, CorrectionKind, EpochRecord};
-use super::sensors::SensorEstimates;
 use crate::errstate::{CovPropagator, ErrorModel};
 use crate::filter::update::chi2_gate;
 use crate::measurements::Aid;
 use crate::measurements::stationary::RestLevel;
-use crate::mech::NavState;
 use align::Phase;
 use kf::KfState;
 
+pub use super::epoch::FilteredEpoch;
 pub use super::status::{
     AlignStatus, AligningEstimate, NoiseScale, PhaseKind, Status, align_wait, known,
 };
@@ -126,33 +130,6 @@ impl AidingStats {
             + self.too_old
             + self.invalid
     }
-}
-
-/// The filter's best estimate at one (delayed) epoch.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FilteredEpoch {
-    /// Epoch time (s).
-    pub t: f64,
-    /// Estimated state (nominal plus every known correction).
-    pub state: NavState,
-    /// Estimated sensor errors.
-    pub sensors: SensorEstimates,
-    /// Covariance of the position, velocity and attitude errors (NED; m, m/s, rad).
-    pub p_nav: SMatrix<f64, 9, 9>,
-    /// One-sigma of the sensor-error states: accelerometer bias, gyro bias, accelerometer and
-    /// gyro scale factors (zero when not estimated).
-    pub sigma_sensors: [f64; 12],
-    /// Degree of observability of each error state over the last window, 0..1, in state
-    /// order (`NaN` before the first window and for states not estimated); see
-    /// [`crate::filter::config::AidingConfig::observability_window_s`].
-    pub observability: [f64; 21],
-    /// Status.
-    pub status: Status,
-    /// The nominal navigator had a state at this epoch (`state` holds it; false while the
-    /// filter levels before its first start, when only `aligning` says what is known).
-    pub nav_valid: bool,
-    /// What is known while aligning (`AligningEstimate::NONE` once the filter runs).
-    pub aligning: AligningEstimate,
 }
 
 /// The aiding filter with `N` error states (15 or 21).

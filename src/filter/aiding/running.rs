@@ -7,12 +7,12 @@ use nalgebra::SMatrix;
 use super::Aiding;
 use super::kf::KfState;
 use crate::errstate::layout::{POS, VEL};
+use crate::filter::records::interpolate;
 use crate::filter::records::{CorrectionKind, EpochRecord, split_error};
 use crate::filter::update::UpdateOutcome;
 use crate::gnss::GnssFix;
 use crate::measurements::stationary::window_stats;
 use crate::measurements::{Aid, Prior, altitude, gnss, heading, nhc, zero_motion};
-use crate::mech::NavState;
 
 /// Time after which ZUPTs refused at rest are forced through (s).
 const ZUPT_RECOVER_S: f64 = 1.0;
@@ -36,39 +36,6 @@ enum GnssMotion {
     Still,
     /// Moving.
     Moving,
-}
-
-/// The nominal state at `t` between the records `prev` and `rec` (`prev.t < t <= rec.t`):
-/// linear in position and velocity, spherical in attitude. If a correction was applied at
-/// `rec`, the state before it is `prev` moved by its velocity.
-pub(super) fn interpolate(prev: Option<&EpochRecord>, rec: &EpochRecord, t: f64) -> NavState {
-    let Some(p) = prev.filter(|p| p.nav_valid) else {
-        return rec.state;
-    };
-    let span = rec.raw.t - p.raw.t;
-    if span <= 0.0 || t >= rec.raw.t {
-        return rec.state;
-    }
-    let f = ((t - p.raw.t) / span).clamp(0.0, 1.0);
-    let (a, b) = (&p.state, &rec.state);
-    if rec.applied != p.applied {
-        let moved = NavState { t, ..*a };
-        let dr = a.v_n * (t - a.t);
-        return moved.corrected(&crate::mech::NavError {
-            dr_n: dr,
-            ..Default::default()
-        });
-    }
-    NavState {
-        t,
-        pos: crate::earth::Geodetic {
-            lat: a.pos.lat + f * (b.pos.lat - a.pos.lat),
-            lon: a.pos.lon + f * crate::attitude::wrap_pi(b.pos.lon - a.pos.lon),
-            h: a.pos.h + f * (b.pos.h - a.pos.h),
-        },
-        v_n: a.v_n.lerp(&b.v_n, f),
-        q_b_n: a.q_b_n.slerp(&b.q_b_n, f),
-    }
 }
 
 impl<const N: usize> Aiding<N> {
