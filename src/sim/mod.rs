@@ -7,6 +7,8 @@
 //! - [`trajectory`]: the exact kinematics (`v_n`, attitude, `w_ib_b`, `f_b`) and the RK4
 //!   position integration;
 //! - [`imu_errors`], [`gnss`]: the sensor error models and the GNSS fixes of the antenna;
+//! - [`vibration`], [`stamps`]: engine and road vibration of the IMU input, jitter of its
+//!   stamps;
 //! - [`simulator`]: the generator, [`Simulator::next_epoch`] returning one [`SimEpoch`] (truth,
 //!   measured rates and increments, bias, any GNSS fix due) per IMU epoch, so that the same core
 //!   can feed a live daemon;
@@ -20,7 +22,9 @@ pub mod profile;
 pub mod pulse;
 pub mod scenario;
 pub mod simulator;
+pub mod stamps;
 pub mod trajectory;
+pub mod vibration;
 
 pub use gnss::GnssGenerator;
 pub use imu_errors::{ImuBias, ImuErrorGenerator, RealisedImuErrors, RealisedTriad};
@@ -28,4 +32,6 @@ pub use output::{OutputError, RunSummary, SimWriter, run_to_dir};
 pub use profile::{Command, MotionProfile, MotionStart, SegmentCommand};
 pub use scenario::{GnssConfig, ImuConfig, Outage, Scenario, ScenarioError, StartState};
 pub use simulator::{SimEpoch, SimError, Simulator};
+pub use stamps::{StampConfig, StampJitter};
 pub use trajectory::{Truth, truth_at};
+pub use vibration::{VibrationConfig, VibrationGenerator, VibrationSample};
