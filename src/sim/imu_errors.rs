@@ -12,6 +12,9 @@
 //!   noise of the increment over `(t_{k-1}, t_k]`, `N sqrt(dt) z_k`, and of the rate sample at
 //!   `t_k`, `N / sqrt(dt) z_k` (the rate an increment-averaging IMU would report).
 //!
+//! A scenario may give the turn-on bias exactly ([`ImuErrorGenerator::set_turn_on_bias`]): the
+//! draw is still made, so every later draw is the same, and its value is replaced.
+//!
 //! The bias is held constant over each IMU interval: `b(k)` applies to the increment over
 //! `(t_{k-1}, t_k]` (contributing `b(k) dt`) and to the rate sample at `t_k`. The draws use
 //! `ChaCha8Rng` from a fixed seed in a fixed order, so a scenario is reproducible bit for bit.
@@ -166,6 +169,20 @@ impl ImuErrorGenerator {
         let mut g = Self::new(&ImuErrors::default(), 0, dt);
         g.enabled = false;
         g
+    }
+
+    /// Replaces the drawn turn-on bias of a triad by an exact value (rad/s, m/s^2) where one is
+    /// given. Every other draw is unchanged. No effect on a disabled generator.
+    pub fn set_turn_on_bias(&mut self, gyro: Option<Vector3<f64>>, accel: Option<Vector3<f64>>) {
+        if !self.enabled {
+            return;
+        }
+        if let Some(b) = gyro {
+            self.realised.gyro.turn_on_bias = b;
+        }
+        if let Some(b) = accel {
+            self.realised.accel.turn_on_bias = b;
+        }
     }
 
     /// True unless built with [`ImuErrorGenerator::disabled`].

@@ -10,6 +10,13 @@
 //! vehicle motion. No coning or sculling compensation is applied: that is the mechanization's
 //! job, as with a real IMU. The rate sample at `t_k` is the instantaneous value at the node.
 //!
+//! With `[imu.vibration]` the vibration ([`super::vibration`]) is added to the sensor input
+//! (`x + vibration`, through the error model; the truth stays unvibrated), and with
+//! `[imu.timestamps]` the samples carry jittered stamps ([`super::stamps`]) while the truth,
+//! the bias and the data stay on the regular grid. Both have random streams of their own, so
+//! the other draws, and a scenario without them, are unchanged bit for bit. With the IMU errors
+//! disabled neither applies: the IMU outputs the exact truth at the exact times.
+//!
 //! GNSS measurement times falling inside a substep get the truth by a partial RK4 step to that
 //! exact time. A fix is returned with the first epoch at or after its arrival time.
 
@@ -21,7 +28,9 @@ use super::gnss::GnssGenerator;
 use super::imu_errors::{ImuBias, ImuErrorGenerator, RealisedImuErrors};
 use super::profile::{MotionProfile, ProfileError};
 use super::scenario::Scenario;
+use super::stamps::StampJitter;
 use super::trajectory::{PositionSum, Truth, offset, rk4_position, truth_at};
+use super::vibration::{EquivalentNoise, VibrationGenerator};
 use crate::gnss::GnssFix;
 use crate::imu::{ImuIncrement, ImuSample, SampleKind};
 use crate::mech::NavState;
@@ -45,9 +54,11 @@ pub enum SimError {
 pub struct SimEpoch {
     /// The true state and the error-free rates at `t_k`.
     pub truth: Truth,
-    /// Measured rates at `t_k` (`kind == Rates`).
+    /// Measured rates at `t_k` (`kind == Rates`); `t` is the reported stamp (`t_k` unless the
+    /// scenario has stamp jitter).
     pub rates: ImuSample,
-    /// Measured increments over `(t_{k-1}, t_k]` (`kind == Increments`); `None` at `t0`.
+    /// Measured increments over `(t_{k-1}, t_k]` (`kind == Increments`), stamped as the rates;
+    /// `None` at `t0`.
     pub increment: Option<ImuSample>,
     /// The error-free increments over the same interval; `None` at `t0`.
     pub true_increment: Option<ImuIncrement>,
@@ -74,6 +85,10 @@ pub struct Simulator {
     /// The position, compensated sum of the RK4 steps.
     pos: PositionSum,
     errors: ImuErrorGenerator,
+    vibration: Option<VibrationGenerator>,
+    /// Datasheet white-noise densities (gyro, accel), SI.
+    white: (f64, f64),
+    stamps: Option<StampJitter>,
     gnss: Option<GnssGenerator>,
     pending: VecDeque<GnssFix>,
 }
@@ -93,12 +108,23 @@ impl Simulator {
         let dt = imu.dt();
         let n_intervals = ((profile.t_end() - t0) * imu.rate_hz + 1e-6).floor() as u64;
         let t_last = t0 + n_intervals as f64 / imu.rate_hz;
-        let errors = if imu.errors_enabled {
+        let mut errors = if imu.errors_enabled {
             ImuErrorGenerator::new(&imu.errors, imu.seed, dt)
         } else {
             ImuErrorGenerator::disabled(dt)
         };
+        errors.set_turn_on_bias(imu.turn_on_bias_gyro, imu.turn_on_bias_accel);
         let truth = truth_at(t0, &profile.at(t0), &scenario.start.pos);
+        let (vibration, stamps) = if imu.errors_enabled {
+            (
+                imu.vibration
+                    .as_ref()
+                    .map(|v| VibrationGenerator::new(v, truth.v_n.norm())),
+                imu.stamps.as_ref().map(|s| StampJitter::new(s, dt)),
+            )
+        } else {
+            (None, None)
+        };
         Ok(Self {
             gnss: scenario
                 .gnss
@@ -114,6 +140,9 @@ impl Simulator {
             initial: truth,
             pos: PositionSum::new(&scenario.start.pos),
             errors,
+            vibration,
+            white: (imu.errors.gyro.white, imu.errors.accel.white),
+            stamps,
             pending: VecDeque::new(),
         })
     }
@@ -151,6 +180,26 @@ impl Simulator {
     /// The IMU error generator (its current bias parts, for analysis).
     pub fn imu_errors(&self) -> &ImuErrorGenerator {
         &self.errors
+    }
+
+    /// The vibration generator, when the scenario has one and the IMU errors are enabled.
+    pub fn vibration(&self) -> Option<&VibrationGenerator> {
+        self.vibration.as_ref()
+    }
+
+    /// Datasheet white noise plus vibration as equivalent white-noise densities, for the
+    /// vehicle at rest (`over_run == false`) or with the vibration variances averaged over the
+    /// commanded speed at every epoch of the run. `None` without vibration.
+    pub fn equivalent_noise(&self, over_run: bool) -> Option<EquivalentNoise> {
+        let v = self.vibration.as_ref()?.config();
+        let white = (self.white.0, self.white.1);
+        let dt = self.dt();
+        Some(if over_run {
+            let speeds = (0..self.n_epochs()).map(|k| self.profile.at(self.epoch_time(k)).speed);
+            EquivalentNoise::new(v, white, dt, speeds)
+        } else {
+            EquivalentNoise::new(v, white, dt, [0.0])
+        })
     }
 
     /// The commanded motion.
@@ -233,6 +282,10 @@ impl Simulator {
             return None;
         }
         let t_k = self.epoch_time(self.k);
+        let stamp = match self.stamps.as_mut() {
+            Some(s) => s.stamp(t_k),
+            None => t_k,
+        };
         let (increment, true_increment) = if self.k == 0 {
             let pos = self.truth.pos;
             let v = self.truth.v_n;
@@ -243,10 +296,17 @@ impl Simulator {
             let (truth, dtheta, dv) = self.integrate_interval(t_prev, t_k);
             self.truth = truth;
             self.errors.advance();
-            let (g, a) = self.errors.apply_increments(&dtheta, &dv, t_k - t_prev);
+            let (g, a) = match self.vibration.as_mut() {
+                Some(v) => {
+                    let s = v.step(t_k - t_prev, self.truth.v_n.norm());
+                    let (x, y) = (dtheta + s.dtheta, dv + s.dv);
+                    self.errors.apply_increments(&x, &y, t_k - t_prev)
+                }
+                None => self.errors.apply_increments(&dtheta, &dv, t_k - t_prev),
+            };
             (
                 Some(ImuSample {
-                    t: t_k,
+                    t: stamp,
                     gyro: g,
                     accel: a,
                     kind: SampleKind::Increments,
@@ -259,12 +319,22 @@ impl Simulator {
                 }),
             )
         };
-        let (g, a) = self.errors.apply_rates(&self.truth.w_ib_b, &self.truth.f_b);
+        let (g, a) = match self.vibration.as_ref() {
+            Some(v) => {
+                let s = v.sample();
+                let (x, y) = (
+                    self.truth.w_ib_b + s.gyro_rate,
+                    self.truth.f_b + s.accel_rate,
+                );
+                self.errors.apply_rates(&x, &y)
+            }
+            None => self.errors.apply_rates(&self.truth.w_ib_b, &self.truth.f_b),
+        };
         self.k += 1;
         Some(SimEpoch {
             truth: self.truth,
             rates: ImuSample {
-                t: t_k,
+                t: stamp,
                 gyro: g,
                 accel: a,
                 kind: SampleKind::Rates,

@@ -12,6 +12,8 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::profile::{MotionStart, SegmentCommand};
+use super::stamps::StampConfig;
+use super::vibration::VibrationConfig;
 use crate::attitude::Euler;
 use crate::earth::Geodetic;
 use crate::imu::{ImuErrorSpec, ImuErrors};
@@ -63,7 +65,7 @@ pub struct StartState {
     pub speed: f64,
 }
 
-/// The IMU: rate, quadrature substeps and error model.
+/// The IMU: rate, quadrature substeps, error model, vibration and stamp jitter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImuConfig {
     /// Output rate (Hz).
@@ -78,6 +80,14 @@ pub struct ImuConfig {
     pub errors: ImuErrors,
     /// Seed of the error draws.
     pub seed: u64,
+    /// Exact gyro turn-on bias replacing the drawn one (rad/s), from `[imu.turn_on_bias]`.
+    pub turn_on_bias_gyro: Option<Vector3<f64>>,
+    /// Exact accelerometer turn-on bias replacing the drawn one (m/s^2).
+    pub turn_on_bias_accel: Option<Vector3<f64>>,
+    /// Vibration added to the sensor input, from `[imu.vibration]` (none when absent).
+    pub vibration: Option<VibrationConfig>,
+    /// Jitter of the reported stamps, from `[imu.timestamps]` (exact stamps when absent).
+    pub stamps: Option<StampConfig>,
 }
 
 impl ImuConfig {

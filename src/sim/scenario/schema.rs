@@ -26,6 +26,25 @@
 //! seed = 1                        # default 1
 //! [imu.errors.gyro]               # navd::imu::ImuErrorSpec (datasheet units)
 //! [imu.errors.accel]
+//! [imu.turn_on_bias]              # optional: exact turn-on biases replacing the drawn ones
+//! gyro_deg_per_h = [80.0, -250.0, -620.0]   # optional (drawn): per axis (deg/h)
+//! accel_mg = [3.0, -2.0, 4.0]     # optional (drawn): per axis (mg)
+//! [imu.vibration]                 # optional: no table, no vibration (super::super::vibration)
+//! engine_freq_hz = 27.0           # engine line at rest (Hz), [0.1, 1e4]
+//! engine_freq_per_speed_hz_per_mps = 0.0  # its change with speed (Hz per m/s), default 0
+//! engine_freq_wander_hz = 0.3     # RMS wander of the engine speed (Hz), default 0
+//! engine_freq_wander_time_s = 2.0 # its correlation time (s), > 0 when there is a wander
+//! engine_gyro_rms_deg_s = [0.4, 2.4, 0.1]   # per-axis RMS of the line (deg/s), default 0
+//! engine_accel_rms_mps2 = [0.07, 0.1, 0.6]  # per-axis RMS of the line (m/s^2), default 0
+//! road_gyro_rms_deg_s = [0.2, 0.4, 0.2]     # per-axis RMS of road noise at the reference speed
+//! road_accel_rms_mps2 = [0.2, 0.2, 0.6]     #   (deg/s, m/s^2), default 0; scales with speed
+//! road_ref_speed_mps = 20.0       # reference speed (m/s) > 0, default 20
+//! road_bandwidth_hz = 30.0        # corner of the road noise's first-order spectrum, default 30
+//! seed = 3                        # default 3
+//! [imu.timestamps]                # optional: no table, exact stamps (super::super::stamps)
+//! jitter_rms_us = 300.0           # RMS stamp jitter (us), at most dt / 10, default 0
+//! resolution_us = 0.0             # stamp resolution (us), at most dt / 4, default 0 = none
+//! seed = 4                        # default 4
 //! [gnss]                          # optional: no table, no GNSS
 //! rate_hz = 1.0                   # (Hz) <= IMU rate
 //! offset_s = 0.0                  # measurement times t0 + offset + j / rate, [0, 1/rate)
@@ -143,16 +162,84 @@ pub(super) struct ImuSpec {
     pub(super) seed: u64,
     #[serde(default)]
     pub(super) errors: ImuErrorSpec,
+    pub(super) turn_on_bias: Option<TurnOnBiasSpec>,
+    pub(super) vibration: Option<VibrationSpec>,
+    pub(super) timestamps: Option<TimestampSpec>,
+}
+
+/// `[imu.turn_on_bias]`: exact turn-on biases per axis.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TurnOnBiasSpec {
+    pub(super) gyro_deg_per_h: Option<[f64; 3]>,
+    pub(super) accel_mg: Option<[f64; 3]>,
+}
+
+pub(super) fn default_road_ref_speed() -> f64 {
+    20.0
+}
+pub(super) fn default_road_bandwidth() -> f64 {
+    30.0
+}
+pub(super) fn default_vibration_seed() -> u64 {
+    3
+}
+pub(super) fn default_stamp_seed() -> u64 {
+    4
+}
+
+/// `[imu.vibration]`: engine line and road noise (datasheet-style units).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct VibrationSpec {
+    pub(super) engine_freq_hz: f64,
+    #[serde(default)]
+    pub(super) engine_freq_per_speed_hz_per_mps: f64,
+    #[serde(default)]
+    pub(super) engine_freq_wander_hz: f64,
+    #[serde(default)]
+    pub(super) engine_freq_wander_time_s: f64,
+    #[serde(default)]
+    pub(super) engine_gyro_rms_deg_s: [f64; 3],
+    #[serde(default)]
+    pub(super) engine_accel_rms_mps2: [f64; 3],
+    #[serde(default)]
+    pub(super) road_gyro_rms_deg_s: [f64; 3],
+    #[serde(default)]
+    pub(super) road_accel_rms_mps2: [f64; 3],
+    #[serde(default = "default_road_ref_speed")]
+    pub(super) road_ref_speed_mps: f64,
+    #[serde(default = "default_road_bandwidth")]
+    pub(super) road_bandwidth_hz: f64,
+    #[serde(default = "default_vibration_seed")]
+    pub(super) seed: u64,
+}
+
+/// `[imu.timestamps]`: jitter and resolution of the IMU stamps.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TimestampSpec {
+    #[serde(default)]
+    pub(super) jitter_rms_us: f64,
+    #[serde(default)]
+    pub(super) resolution_us: f64,
+    #[serde(default = "default_stamp_seed")]
+    pub(super) seed: u64,
 }
 
 impl ImuSpec {
     /// Span of the `[imu.errors.<triad>]` header when the file has one, else of `[imu]`.
     pub(super) fn errors_span(&self, triad: &str, imu: &Range<usize>, text: &str) -> Range<usize> {
-        let header = format!("[imu.errors.{triad}]");
-        match text.find(&header) {
-            Some(i) => i..i + header.len(),
-            None => imu.clone(),
-        }
+        table_span(&format!("errors.{triad}"), imu, text)
+    }
+}
+
+/// Span of the `[imu.<table>]` header when the file has one, else `imu` (the `[imu]` span).
+pub(super) fn table_span(table: &str, imu: &Range<usize>, text: &str) -> Range<usize> {
+    let header = format!("[imu.{table}]");
+    match text.find(&header) {
+        Some(i) => i..i + header.len(),
+        None => imu.clone(),
     }
 }
 

@@ -6,7 +6,12 @@ use std::ops::Range;
 use nalgebra::Vector3;
 use toml::Spanned;
 
-use super::schema::{FileSpec, GnssSpec, ImuSpec, Kind, SegmentSpec, StartSpec, default_ramp};
+mod extras;
+
+use self::extras::{stamps, turn_on_bias, vibration};
+use super::schema::{
+    FileSpec, GnssSpec, ImuSpec, Kind, SegmentSpec, StartSpec, default_ramp, table_span,
+};
 use super::{GnssConfig, ImuConfig, Outage, Scenario, ScenarioError, StartState};
 use crate::attitude::Euler;
 use crate::earth::Geodetic;
@@ -319,6 +324,23 @@ fn imu(cx: &Ctx, s: &Spanned<ImuSpec>) -> Result<ImuConfig, ScenarioError> {
         .errors
         .to_si()
         .map_err(|e| cx.err(&sp, "imu.errors", e.to_string()))?;
+    let (turn_on_bias_gyro, turn_on_bias_accel) = match &s.turn_on_bias {
+        Some(b) => turn_on_bias(cx, &table_span("turn_on_bias", &sp, cx.text), b)?,
+        None => (None, None),
+    };
+    let vibration = match &s.vibration {
+        Some(v) => Some(vibration(cx, &table_span("vibration", &sp, cx.text), v)?),
+        None => None,
+    };
+    let stamps = match &s.timestamps {
+        Some(t) => Some(stamps(
+            cx,
+            &table_span("timestamps", &sp, cx.text),
+            t,
+            rate_hz,
+        )?),
+        None => None,
+    };
     Ok(ImuConfig {
         rate_hz,
         substeps: s.substeps,
@@ -326,6 +348,10 @@ fn imu(cx: &Ctx, s: &Spanned<ImuSpec>) -> Result<ImuConfig, ScenarioError> {
         spec: s.errors,
         errors,
         seed: s.seed,
+        turn_on_bias_gyro,
+        turn_on_bias_accel,
+        vibration,
+        stamps,
     })
 }
 
