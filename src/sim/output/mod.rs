@@ -10,12 +10,13 @@
 //! | `gnss.csv` | GNSS fixes of the antenna with sigmas |
 //! | `gnss_kfgins.txt` | the same in the KF-GINS text format |
 //! | `imu_errors.csv` | true total IMU bias at every epoch |
-//! | `imu_errors.toml` | the realised IMU error constants |
+//! | `imu_errors.toml` | the realised IMU error constants (and any vibration, stamp jitter and equivalent noise) |
 //! | `replay.toml` | a navd-replay configuration starting at the true state at `t0` |
 //!
 //! The writer sits on top of the [`Simulator`] generator and adds nothing to the physics.
 
 pub mod num;
+mod report;
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -177,8 +178,8 @@ impl SimWriter {
             r.fixed(rad_to_deg(x), EULER_DECIMALS);
         }
         self.truth.line(r.as_bytes())?;
-        // imu.csv
-        write_vectors(r, t, b',', &e.rates.gyro, &e.rates.accel);
+        // imu.csv (the reported stamp)
+        write_vectors(r, e.rates.t, b',', &e.rates.gyro, &e.rates.accel);
         self.rates.line(r.as_bytes())?;
         // increments
         if let Some(inc) = &e.increment {
@@ -271,6 +272,12 @@ struct ErrorsFile {
     gyro: GyroConstants,
     accel: AccelConstants,
     spec: ImuErrorSpec,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    vibration: Option<report::VibrationTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    timestamps: Option<report::StampTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    equivalent_noise: Option<report::EquivalentTable>,
 }
 
 /// The rows of the misalignment matrix (`+ 0.0` writes a negative zero as a zero).
@@ -304,13 +311,29 @@ pub fn write_errors_toml(
             turn_on_bias_mps2: arr(&r.accel.turn_on_bias),
         },
         spec: scenario.imu.spec,
+        vibration: sim
+            .vibration()
+            .map(|v| report::VibrationTable::new(v.config())),
+        timestamps: scenario
+            .imu
+            .stamps
+            .as_ref()
+            .filter(|_| scenario.imu.errors_enabled)
+            .map(|s| report::StampTable::new(s, scenario.imu.dt())),
+        equivalent_noise: report::EquivalentTable::new(sim),
+    };
+    let extra = if file.vibration.is_some() || file.timestamps.is_some() {
+        report::COMMENT
+    } else {
+        ""
     };
     let body = toml::to_string(&file).expect("plain numbers and strings serialise to TOML");
     let text = format!(
         "# IMU error constants realised by navd-sim, SI units, body axes forward-right-down.\n\
          # Model per triad: y = (I + S + M) x + b + w, S = diag(scale_factor),\n\
          # M = misalignment_rad (rows, zero diagonal), b = turn_on_bias + Gauss-Markov + random\n\
-         # walk (the time series of b is imu_errors.csv). [spec] is the datasheet model used.\n{body}"
+         # walk (the time series of b is imu_errors.csv). [spec] is the datasheet model used.\n\
+         {extra}{body}"
     );
     let path = dir.join("imu_errors.toml");
     std::fs::write(&path, text).map_err(io_err(path))
