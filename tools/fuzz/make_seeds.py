@@ -159,7 +159,8 @@ def main():
     for f in ["replay.toml", "replay_aided.toml", "replay_comma2k19.toml"]:
         put("replay_config", f, toml_seed(ROOT / "config" / f))
     put("replay_config", "sim-replay.toml", (sim / "replay.toml").read_bytes())
-    for f in ["drive15.toml", "drive15_outage.toml", "static.toml"]:
+    for f in ["drive15.toml", "drive15_outage.toml", "static.toml", "drive15_vibration.toml",
+              "drive15_vibration_outage.toml"]:
         put("sim_scenario", f, toml_seed(ROOT / "config" / "sim" / f))
     put("ipc_settings", "ipc.toml", "[ipc]\nprefix = \"navd/test\"\ncleanup_dead_nodes = false\n"
         "[ipc.imu]\nsubscriber_buffer = 512\nhistory = 0\nmax_publishers = 1\nmax_subscribers = 4\nmax_nodes = 8\n"
