@@ -5,7 +5,6 @@
 mod common;
 
 use common::aided::{Paired, Run, rms, run_scenario};
-use nalgebra::{SMatrix, SVector};
 use navd::units::STANDARD_GRAVITY;
 
 const DRIVE: &str = "config/sim/drive15.toml";
@@ -99,17 +98,6 @@ fn bias_estimates_stay_within_their_three_sigma_bounds() {
     assert!(frac >= 0.99, "{frac}");
 }
 
-/// Normalised estimation error squared of the 9 navigation states with the full covariance.
-fn nees(p: &Paired) -> f64 {
-    let e = p.error();
-    let mut x = SVector::<f64, 9>::zeros();
-    x.fixed_rows_mut::<3>(0).copy_from(&e.dr_n);
-    x.fixed_rows_mut::<3>(3).copy_from(&e.dv_n);
-    x.fixed_rows_mut::<3>(6).copy_from(&e.phi_n);
-    let pinv: SMatrix<f64, 9, 9> = p.est.p_nav.try_inverse().unwrap();
-    (x.transpose() * pinv * x)[(0, 0)]
-}
-
 #[test]
 fn the_filter_is_consistent() {
     // NEES of the 9 navigation states averaged over the runs within [0.5, 2] x 9, and 95 % of
@@ -124,7 +112,7 @@ fn the_filter_is_consistent() {
                 .epochs
                 .iter()
                 .filter(|p| p.running())
-                .map(nees)
+                .map(Paired::nees9)
                 .collect();
             let mean = v.iter().sum::<f64>() / v.len() as f64;
             let inside = v.iter().filter(|x| **x <= bound).count() as f64 / v.len() as f64;
@@ -231,7 +219,7 @@ fn covariance_propagation_at_an_eighth_of_the_imu_rate_changes_nothing() {
             .epochs
             .iter()
             .filter(|p| p.running())
-            .map(nees)
+            .map(Paired::nees9)
             .collect();
         let nees = v.iter().sum::<f64>() / v.len() as f64;
         println!("covariance every {dec} epochs: horizontal RMS {h:.6} m, NEES mean {nees:.6}");

@@ -389,6 +389,13 @@ fn run_aided_replay(
         "innovation consistency (3 expected)"
     );
     info!(
+        gyro = format!("{:.2}", summary.noise.gyro),
+        accel = format!("{:.2}", summary.noise.accel),
+        gnss_pos = format!("{:.2}", summary.noise.gnss_pos),
+        gnss_vel = format!("{:.2}", summary.noise.gnss_vel),
+        "noise in use at the end / configured (sigma ratios)"
+    );
+    info!(
         wall_s = format!("{wall:.3}"),
         epochs_per_s = format!("{:.0}", summary.epochs as f64 / wall),
         "throughput"

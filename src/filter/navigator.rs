@@ -76,6 +76,11 @@ impl AnyAiding {
         each!(self, a => a.enable_smoothing())
     }
 
+    /// See [`Aiding::noise_scale`].
+    pub fn noise_scale(&self) -> super::status::NoiseScale {
+        each!(self, a => a.noise_scale())
+    }
+
     /// See [`Aiding::smooth`].
     pub fn smooth(&self, epochs: &mut [FilteredEpoch]) {
         each!(self, a => a.smooth(epochs))
@@ -161,6 +166,11 @@ impl AidedNavigator {
     /// Filter counters.
     pub fn stats(&self) -> AidingStats {
         self.aiding.stats()
+    }
+
+    /// The noise in use against the configured.
+    pub fn noise_scale(&self) -> super::status::NoiseScale {
+        self.aiding.noise_scale()
     }
 
     /// Nominal counters.

@@ -36,6 +36,8 @@ pub struct AidedSummary {
     pub phase: PhaseKind,
     /// Steps the mechanization discarded as non-finite.
     pub rejected_steps: u64,
+    /// The noise in use at the end against the configured.
+    pub noise: crate::filter::status::NoiseScale,
 }
 
 /// Runs the aided replay. `aids` must be sorted by arrival time (see [`sort_by_arrival`]).
@@ -149,6 +151,7 @@ fn summary(nav: &AidedNavigator, epochs: u64, written: u64, rejects: RejectCount
         nominal: nav.nominal_stats(),
         phase: nav.phase(),
         rejected_steps: nav.nominal().rejected_steps(),
+        noise: nav.noise_scale(),
     }
 }
 

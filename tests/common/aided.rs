@@ -51,6 +51,18 @@ impl Paired {
         ]
     }
 
+    /// Normalised estimation error squared of the 9 navigation states with the full
+    /// covariance.
+    pub fn nees9(&self) -> f64 {
+        let e = self.error();
+        let mut x = nalgebra::SVector::<f64, 9>::zeros();
+        x.fixed_rows_mut::<3>(0).copy_from(&e.dr_n);
+        x.fixed_rows_mut::<3>(3).copy_from(&e.dv_n);
+        x.fixed_rows_mut::<3>(6).copy_from(&e.phi_n);
+        let pinv = self.est.p_nav.try_inverse().unwrap();
+        (x.transpose() * pinv * x)[(0, 0)]
+    }
+
     /// Whether the filter was running.
     pub fn running(&self) -> bool {
         self.est.status.phase == PhaseKind::Running

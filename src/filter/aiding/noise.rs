@@ -204,8 +204,10 @@ mod tests {
 
 /// Largest factor [`InnovationScale`] puts on the noise variance.
 pub(super) const MAX_Q_FACTOR: f64 = 1e4;
-/// Gain of the log-variance integrator per GNSS position (about 50 fixes to move by e).
-const Q_GAIN: f64 = 0.02;
+/// Gain of the log-variance integrator per GNSS innovation (position and velocity each): about
+/// 100 innovations to move by e, 25 s at 4 Hz, long enough for the statistics of a window
+/// (Mehra 1972) and short against the changes of a vehicle's vibration.
+const Q_GAIN: f64 = 0.01;
 
 /// Online noise adaptation from the GNSS position innovations (covariance matching: Mehra,
 /// "Approaches to adaptive filtering", IEEE TAC 1972; Mohamed and Schwarz, "Adaptive Kalman

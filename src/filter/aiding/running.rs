@@ -278,7 +278,12 @@ impl<const N: usize> Aiding<N> {
                 }
                 if self.cfg.gnss.velocity {
                     if let Some(mut inn) = gnss::velocity::<N>(prior, &fix, &lever) {
+                        let nis_raw = kf.nis(&inn);
                         let w = self.robust.weigh(kf, &mut inn);
+                        if let (true, Some(nis)) = (w.is_finite(), nis_raw) {
+                            self.innovation.update(nis.min(self.robust.k1_squared()), 3);
+                            self.adapt_imu_noise();
+                        }
                         self.gnss_scale.1 = w;
                         let out = if w.is_infinite() {
                             UpdateOutcome::Rejected {

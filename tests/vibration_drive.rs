@@ -1,0 +1,114 @@
+//! A car with its engine running (navd-sim's `drive15_vibration`: a consumer MEMS IMU at
+//! 100 Hz, engine line and road noise at the recording's sizes, turn-on gyro biases of 80,
+//! -250, -620 deg/h, RTK GNSS at 4 Hz) through the filter given the datasheet only (ARW 0.23
+//! deg/sqrt(h), VRW 0.04 m/s/sqrt(h), gyro bias 1000 deg/h, accelerometer bias 15 mg), against
+//! the same filter given by hand the simulator's true noise densities (the datasheet's plus
+//! the vibration's low-frequency equivalent, largest axis), adaptation off.
+
+mod common;
+
+use std::path::Path;
+
+use common::aided::{Run, rms, run_scenario, run_scenario_with_fixes};
+use navd::filter::config::AidingConfig;
+use navd::sim::{Scenario, Simulator};
+use navd::units::{STANDARD_GRAVITY, deg_per_h_to_rad_per_s};
+
+const DRIVE: &str = "config/sim/drive15_vibration.toml";
+const OUTAGE: &str = "config/sim/drive15_vibration_outage.toml";
+
+fn datasheet(c: &mut AidingConfig) {
+    c.imu.gyro.bias = deg_per_h_to_rad_per_s(1000.0);
+    c.imu.accel.bias = 15e-3 * STANDARD_GRAVITY;
+    c.nhc.enabled = true;
+}
+
+/// The true densities: per triad the largest axis of the low-frequency equivalent over the run.
+fn true_noise(path: &str) -> (f64, f64) {
+    let sc = Scenario::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
+    let eq = Simulator::new(&sc).unwrap().equivalent_noise(true).unwrap();
+    (eq.low_frequency.0.max(), eq.low_frequency.1.max())
+}
+
+fn hand_tuned(path: &'static str) -> impl FnOnce(&mut AidingConfig, &navd::mech::NavState) {
+    move |c, _| {
+        datasheet(c);
+        let (g, a) = true_noise(path);
+        c.imu.gyro.white = g;
+        c.imu.accel.white = a;
+        c.adaptive_noise = false;
+    }
+}
+
+/// Horizontal RMS (m) and yaw RMS (deg) from 60 s after starting to move, and the pooled NEES
+/// of the 9 navigation errors.
+fn figures(name: &str, run: &Run) -> (f64, f64, f64) {
+    let late = || {
+        run.epochs
+            .iter()
+            .filter(|p| p.running() && p.est.t >= run.t_move + 60.0)
+    };
+    let h = rms(late().map(|p| p.error().dr_n.xy().norm()));
+    let y = rms(late().map(|p| p.euler_error_deg()[2]));
+    let nees = late().map(|p| p.nees9()).sum::<f64>() / late().count() as f64;
+    eprintln!("{name}: horizontal RMS {h:.3} m, yaw RMS {y:.3} deg, NEES(9) {nees:.2}");
+    (h, y, nees)
+}
+
+#[test]
+fn a_datasheet_config_on_a_vibrating_car_matches_the_true_noise_by_hand() {
+    let ours = run_scenario(DRIVE, 15, |_| {}, |c, _| datasheet(c));
+    let hand = run_scenario(DRIVE, 15, |_| {}, hand_tuned(DRIVE));
+    let (h, y, nees) = figures("datasheet, adaptive", &ours);
+    let (hh, yh, _) = figures("true noise by hand", &hand);
+    assert!(h <= 1.2 * hh, "{h} vs {hh}");
+    assert!(y <= 1.2 * yh, "{y} vs {yh}");
+    assert!((0.5 * 9.0..=2.0 * 9.0).contains(&nees), "{nees}");
+    // The 60 s outage, NHC on.
+    let max_err = |r: &Run| {
+        r.epochs
+            .iter()
+            .filter(|p| p.running() && p.est.status.coasting_s > 1.0)
+            .map(|p| p.error().dr_n.xy().norm())
+            .fold(0.0, f64::max)
+    };
+    let o = max_err(&run_scenario(OUTAGE, 15, |_| {}, |c, _| datasheet(c)));
+    let oh = max_err(&run_scenario(OUTAGE, 15, |_| {}, hand_tuned(OUTAGE)));
+    eprintln!("60 s outage: maximum horizontal error {o:.2} m (true noise by hand {oh:.2} m)");
+    assert!(o <= 1.2 * oh, "{o} vs {oh}");
+}
+
+#[test]
+fn the_vibrating_car_aligns_with_positions_only_and_zupt_off() {
+    let pos_only = |f: &mut navd::gnss::GnssFix| {
+        f.vel = None;
+        true
+    };
+    for zupt in [true, false] {
+        let run = run_scenario_with_fixes(
+            DRIVE,
+            15,
+            |c, _| {
+                datasheet(c);
+                c.gnss.velocity = false;
+                c.zupt.enabled = zupt;
+                c.zupt.zaru = zupt;
+            },
+            &pos_only,
+        );
+        let t_run = run
+            .epochs
+            .iter()
+            .find(|p| p.running())
+            .map_or(f64::INFINITY, |p| p.est.t);
+        eprintln!(
+            "positions only, ZUPT {zupt}: running {:.1} s after starting to move",
+            t_run - run.t_move
+        );
+        assert!(
+            t_run - run.t_move <= 10.0,
+            "ZUPT {zupt}: {t_run} vs {}",
+            run.t_move
+        );
+    }
+}
