@@ -112,3 +112,36 @@ fn the_vibrating_car_aligns_with_positions_only_and_zupt_off() {
         );
     }
 }
+
+#[test]
+fn the_engine_running_at_rest_is_stationary_and_a_cruising_car_is_not() {
+    // With GNSS, and through the 60 s outage (the IMU alone then decides, against the rest
+    // level it learnt while GNSS showed the car still).
+    for path in [DRIVE, OUTAGE] {
+        let run = run_scenario(path, 15, |_| {}, |c, _| datasheet(c));
+        let speed = |p: &common::aided::Paired| p.truth.v_n.norm();
+        let rest: Vec<_> = run
+            .epochs
+            .iter()
+            .filter(|p| speed(p) == 0.0 && p.est.t > run.epochs[0].est.t + 5.0)
+            .collect();
+        let moving: Vec<_> = run.epochs.iter().filter(|p| speed(p) > 0.5).collect();
+        let rest_hit = rest.iter().filter(|p| p.est.status.stationary).count() as f64;
+        let moving_hit = moving.iter().filter(|p| p.est.status.stationary).count();
+        let coasting_moving: Vec<_> = moving
+            .iter()
+            .filter(|p| p.est.status.coasting_s > 2.0)
+            .collect();
+        eprintln!(
+            "{path}: stationary at rest {:.1} % of {} epochs; moving (> 0.5 m/s) taken for \
+             stationary {} of {} epochs ({} of them without GNSS)",
+            100.0 * rest_hit / rest.len() as f64,
+            rest.len(),
+            moving_hit,
+            moving.len(),
+            coasting_moving.len()
+        );
+        assert!(!rest.is_empty() && rest_hit >= 0.9 * rest.len() as f64);
+        assert_eq!(moving_hit, 0);
+    }
+}
