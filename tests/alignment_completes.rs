@@ -75,3 +75,23 @@ fn positions_only_with_zupt_off_still_aligns() {
     );
     check("positions only, ZUPT off", &run);
 }
+
+#[test]
+fn a_moving_start_with_positions_only_and_no_rest_at_all_aligns() {
+    // drive15 without its initial rest: the car is at 10 m/s from the first epoch and then
+    // accelerates, turns and stops as in the scenario. Positions only, ZUPT off.
+    let run = common::aided::run_scenario_with_edits(
+        DRIVE,
+        |sc| {
+            sc.start.speed = 10.0;
+            sc.segments.remove(0);
+        },
+        |c, _| {
+            c.gnss.velocity = false;
+            c.zupt.enabled = false;
+            c.zupt.zaru = false;
+        },
+        &positions_only,
+    );
+    check("moving start, positions only, ZUPT off", &run);
+}

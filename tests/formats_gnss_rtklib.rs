@@ -371,7 +371,7 @@ fn a_quality_written_as_a_decimal_is_the_same_quality() {
     let lines: Vec<u64> = r.by_ref().map(|x| x.unwrap().line).collect();
     assert_eq!(lines, vec![2, 4]);
     assert_eq!(r.stats().no_solution, 1);
-    for bad in ["1.5", "1.", "12.0", "x.0"] {
+    for bad in ["1.5", "12.0", "x.0", "1e0"] {
         let e = read(&format!("{LLH}\n{}\n", row(bad, 1))).unwrap_err();
         assert!(
             e.to_string().contains("is not a solution quality"),

@@ -101,6 +101,16 @@ pub fn run_scenario_with_fixes(
     run_scenario_with(path, states, |_| {}, configure, false, edit_fix)
 }
 
+/// As [`run_scenario_with_fixes`], with the scenario edited first (15 states).
+pub fn run_scenario_with_edits(
+    path: &str,
+    edit_scenario: impl FnOnce(&mut Scenario),
+    configure: impl FnOnce(&mut AidingConfig, &NavState),
+    edit_fix: &dyn Fn(&mut navd::gnss::GnssFix) -> bool,
+) -> Run {
+    run_scenario_with(path, 15, edit_scenario, configure, false, edit_fix)
+}
+
 /// The extra measurements a run may get: `extra(truth)` at every epoch may return one (e.g. a
 /// barometer reading made from the true height).
 pub type Extra<'a> = &'a mut dyn FnMut(&Truth) -> Option<Aid>;
