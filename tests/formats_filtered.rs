@@ -4,10 +4,11 @@
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 use navd::earth::Geodetic;
 use navd::filter::aiding::{
-    AlignStatus, AligningEstimate, FilteredEpoch, NoiseScale, PhaseKind, Status, known,
+    AlignStatus, AligningEstimate, FilteredEpoch, NoiseScale, PhaseKind, Status, align_wait,
+    known,
 };
 use navd::filter::sensors::SensorEstimates;
-use navd::formats::filtered::{DECIMALS, FILTERED_COLUMNS};
+use navd::formats::filtered::{DECIMALS, FILTERED_COLUMNS, FILTERED_COLUMNS_V1};
 use navd::formats::{FilteredReader, FilteredRow, FilteredWriter, NavBlock, NavRow, ReadError};
 use navd::mech::NavState;
 use proptest::prelude::*;
@@ -81,7 +82,9 @@ prop_compose! {
                       obs in proptest::array::uniform21(prop_oneof![0.0..=1.0f64, Just(f64::NAN)]),
                       status in (0u8..4, any::<bool>(),
                                  prop_oneof![0.0..1e5f64, Just(f64::INFINITY)],
-                                 any::<bool>(), 0u64..u64::MAX)) -> FilteredRow {
+                                 any::<bool>(), 0u64..u64::MAX),
+                      noise in proptest::array::uniform4(prop_oneof![0.0..100.0f64, Just(f64::NAN)]),
+                      align in (0u32..64, 0u32..16)) -> FilteredRow {
         FilteredRow {
             nav,
             sigma_pos_m: sig.0, sigma_vel_mps: sig.1, sigma_att_deg: sig.2,
@@ -91,7 +94,8 @@ prop_compose! {
             sf_acc: sf.0, sf_gyro: sf.1, sigma_sf_acc: sf.2, sigma_sf_gyro: sf.3,
             observability: obs,
             phase: phase(status.0), aided: status.1, coasting_s: status.2,
-            stationary: status.3, rejected: status.4,
+            stationary: status.3, noise, align_waiting_for: align.0, align_known: align.1,
+            rejected: status.4,
         }
     }
 }
@@ -123,6 +127,10 @@ proptest! {
             // Integer and status columns are exact.
             prop_assert_eq!(b.rejected, r.rejected);
             prop_assert_eq!((b.phase, b.aided, b.stationary), (r.phase, r.aided, r.stationary));
+            prop_assert_eq!(
+                (b.align_waiting_for, b.align_known),
+                (r.align_waiting_for, r.align_known)
+            );
         }
         // Writing what was read gives the same text: the written decimals are exact.
         prop_assert_eq!(&write(&back), &text);
@@ -134,8 +142,11 @@ fn header_starts_with_the_truth_columns() {
     let text = write(&[]);
     let header = text.lines().next().unwrap();
     assert!(header.starts_with(&format!("{TRUTH_HEADER},")));
-    assert_eq!(header.split(',').count(), 78);
-    assert!(header.ends_with(",phase,aided,coasting_s,stationary,rejected"));
+    assert_eq!(header.split(',').count(), 84);
+    assert!(header.ends_with(
+        ",phase,aided,coasting_s,stationary,noise_gyro,noise_accel,noise_gnss_pos,\
+         noise_gnss_vel,align_waiting_for,align_known,rejected"
+    ));
 }
 
 /// A symmetric positive-definite 9x9 matrix with strong correlations: A A^T + eps I.
@@ -186,7 +197,12 @@ fn epoch(p_nav: SMatrix<f64, 9, 9>) -> FilteredEpoch {
                 waiting_for: 0,
                 known: known::ALL,
             },
-            noise: NoiseScale::ONE,
+            noise: NoiseScale {
+                gyro: 1.5,
+                accel: 1.25,
+                gnss_pos: 2.0,
+                gnss_vel: 1.0,
+            },
         },
         nav_valid: true,
         aligning: AligningEstimate::NONE,
@@ -247,6 +263,23 @@ fn from_epoch_copies_sensors_and_status_and_nan_covariance_gives_nan() {
         (row.phase, row.aided, row.stationary, row.rejected),
         (PhaseKind::Running, true, false, 3)
     );
+    assert_eq!(row.noise, [1.5, 1.25, 2.0, 1.0]);
+    assert_eq!((row.align_waiting_for, row.align_known), (0, known::ALL));
+    // An aligning epoch: what it waits for and what it knows survive the file.
+    let mut a = e;
+    a.status.phase = PhaseKind::Levelling;
+    a.status.align = AlignStatus {
+        waiting_for: align_wait::GNSS_FIX | align_wait::REST,
+        known: known::ATTITUDE,
+    };
+    a.status.noise.gnss_vel = f64::NAN;
+    let back = read(&write(&[FilteredRow::from_epoch(&a)])).unwrap()[0];
+    assert_eq!(
+        (back.align_waiting_for, back.align_known),
+        (align_wait::GNSS_FIX | align_wait::REST, known::ATTITUDE)
+    );
+    assert_eq!(&back.noise[..3], &[1.5, 1.25, 2.0]);
+    assert!(back.noise[3].is_nan());
     // NaN sigmas and the infinite coasting time survive the file.
     let back = read(&write(&[row])).unwrap()[0];
     assert!(back.sigma_pos_m[0].is_nan() && back.corr_att[2].is_nan());
@@ -292,8 +325,11 @@ fn bad_rows_are_named_by_file_line_and_column() {
         ("aided", "0.5", "column 75 (aided)"),
         ("coasting_s", "NaN", "column 76 (coasting_s)"),
         ("stationary", "2", "column 77 (stationary)"),
-        ("rejected", "-3", "column 78 (rejected)"),
-        ("rejected", "2.5", "column 78 (rejected)"),
+        ("noise_accel", "-1", "column 79 (noise_accel)"),
+        ("align_waiting_for", "64", "column 82 (align_waiting_for)"),
+        ("align_known", "1.5", "column 83 (align_known)"),
+        ("rejected", "-3", "column 84 (rejected)"),
+        ("rejected", "2.5", "column 84 (rejected)"),
     ];
     for (name, text, want) in cases {
         let err = read(&with_column(name, text)).unwrap_err().to_string();
@@ -307,7 +343,7 @@ fn bad_rows_are_named_by_file_line_and_column() {
     let short = file.rsplit_once(',').unwrap().0.to_owned();
     let err = read(&short).unwrap_err().to_string();
     assert!(
-        err.contains("mem.csv:3: expected 78 columns, found 77"),
+        err.contains("mem.csv:3: expected 84 columns, found 83"),
         "{err}"
     );
     let err = read(&format!("{TRUTH_HEADER}\n1,2,3,4,5,6,7,8,9,10\n"))
@@ -327,4 +363,29 @@ fn reading_stops_at_the_first_bad_row() {
     assert_eq!(r.next().unwrap().unwrap().line, 3);
     assert!(r.next().unwrap().is_err());
     assert!(r.next().is_none());
+}
+
+#[test]
+fn a_version_1_file_reads_without_the_noise_and_alignment_columns() {
+    // A version 1 file: the 84 columns without the six noise and alignment columns.
+    let file = write(&[FilteredRow::from_epoch(&epoch(spd(9)))]);
+    let keep = |line: &str| {
+        let c: Vec<&str> = line.split(',').collect();
+        [&c[..77], &c[83..]].concat().join(",")
+    };
+    let mut lines = file.lines();
+    let header = keep(lines.next().unwrap());
+    assert_eq!(header, FILTERED_COLUMNS_V1.join(","));
+    let row = keep(lines.next().unwrap());
+    let back = read(&format!("{header}\n{row}\n")).unwrap();
+    assert_eq!(back.len(), 1);
+    assert!(back[0].noise.iter().all(|x| x.is_nan()));
+    // Running: every group known, nothing waited for.
+    assert_eq!((back[0].align_waiting_for, back[0].align_known), (0, known::ALL));
+    assert_eq!(back[0].rejected, 3);
+    // A version 1 row under a version 2 header is refused, and the other way round.
+    let err = read(&format!("{}\n{row}\n", FILTERED_COLUMNS.join(",")))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("expected 84 columns, found 78"), "{err}");
 }

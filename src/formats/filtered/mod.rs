@@ -1,7 +1,7 @@
 //! The filtered navigation output of the aided `navd-replay`: one row per IMU epoch with the
 //! filter's estimate, its uncertainty, the sensor-error estimates and the filter status.
 //!
-//! CSV with one header line ([`FILTERED_COLUMNS`], 78 columns). The first ten columns are exactly
+//! CSV with one header line ([`FILTERED_COLUMNS`], 84 columns). The first ten columns are exactly
 //! the `truth.csv` columns (so a tool that reads truth by column name reads these too):
 //!
 //! | columns | content (units) | decimals |
@@ -22,7 +22,14 @@
 //! | `aided` | 1 when a GNSS position was accepted within the last 2 s, else 0 | integer |
 //! | `coasting_s` | time since the last accepted GNSS position (s; `inf` before the first) | 9 |
 //! | `stationary` | 1 when the stationary detector reports rest, else 0 | integer |
+//! | `noise_gyro,noise_accel,noise_gnss_pos,noise_gnss_vel` | the noise the filter uses, as one-sigma ratios to the configured (gyro and accelerometer white noise, GNSS position and velocity sigmas; 1: as configured, `NaN` unknown) | 6 |
+//! | `align_waiting_for` | what the alignment waits for: [`crate::filter::status::align_wait`] bits (0 once aligned) | integer |
+//! | `align_known` | which groups of the estimate are known: [`crate::filter::status::known`] bits | integer |
 //! | `rejected` | total measurements rejected so far | integer |
+//!
+//! Version 2 inserted the noise and alignment columns before `rejected`; the reader still takes
+//! version 1 files ([`FILTERED_COLUMNS_V1`], 78 columns): the noise is then `NaN`,
+//! `align_waiting_for` 0 and `align_known` every group when running, none otherwise.
 //!
 //! The covariance of the position, velocity and attitude errors (`p_nav`, 9x9) is written as
 //! three 3x3 blocks, each as three sigmas and three correlation coefficients
@@ -34,8 +41,9 @@
 //! Sigmas and correlations may be `NaN` (no covariance yet: before the filter runs, or while it
 //! resets; a negative variance is also written as a `NaN` sigma, never hidden as zero). The
 //! reader accepts `NaN` there and `inf` in `coasting_s`; everywhere else a non-finite value is
-//! an error. It also rejects negative sigmas, correlations beyond +-1, a phase other than 0..=3,
-//! flags other than 0 and 1, and a non-integer or negative `rejected`.
+//! an error. It also rejects negative sigmas or noise ratios, correlations beyond +-1, a phase
+//! other than 0..=3, flags other than 0 and 1, alignment bits outside their sets, and a
+//! non-integer or negative `rejected`.
 //!
 //! Decimals are fixed, as in the nav CSV, and chosen to be lossless where it matters: sigmas to
 //! 1 nm, 1 nm/s and 1e-9 deg (the resolution of the state columns), correlations to 1e-12 (a
@@ -48,14 +56,14 @@ mod write;
 use nalgebra::{Matrix3, SMatrix};
 
 use super::nav::{DECIMALS as NAV_DECIMALS, NavRow};
-use crate::filter::aiding::{FilteredEpoch, PhaseKind};
+use crate::filter::aiding::{FilteredEpoch, PhaseKind, align_wait, known};
 use crate::units::{deg_to_rad, rad_to_deg};
 
 pub use read::{FilteredReader, FilteredRecord, is_filtered_header};
 pub use write::FilteredWriter;
 
 /// Number of columns of the filtered CSV.
-pub const FILTERED_NCOLS: usize = 78;
+pub const FILTERED_NCOLS: usize = 84;
 
 /// Columns of the filtered CSV, in file order.
 pub const FILTERED_COLUMNS: [&str; FILTERED_NCOLS] = [
@@ -136,8 +144,33 @@ pub const FILTERED_COLUMNS: [&str; FILTERED_NCOLS] = [
     "aided",
     "coasting_s",
     "stationary",
+    "noise_gyro",
+    "noise_accel",
+    "noise_gnss_pos",
+    "noise_gnss_vel",
+    "align_waiting_for",
+    "align_known",
     "rejected",
 ];
+
+/// Number of columns of version 1 of the filtered CSV (before the noise and alignment
+/// columns).
+pub const FILTERED_NCOLS_V1: usize = 78;
+
+/// Columns of version 1 of the filtered CSV: the first 77 of [`FILTERED_COLUMNS`], then
+/// `rejected`.
+pub const FILTERED_COLUMNS_V1: [&str; FILTERED_NCOLS_V1] = columns_v1();
+
+const fn columns_v1() -> [&'static str; FILTERED_NCOLS_V1] {
+    let mut c = [""; FILTERED_NCOLS_V1];
+    let mut i = 0;
+    while i < col::NOISE {
+        c[i] = FILTERED_COLUMNS[i];
+        i += 1;
+    }
+    c[col::NOISE] = FILTERED_COLUMNS[col::REJECTED];
+    c
+}
 
 /// First column of each group (indices into [`FILTERED_COLUMNS`]).
 pub(crate) mod col {
@@ -152,7 +185,10 @@ pub(crate) mod col {
     pub const AIDED: usize = 74;
     pub const COASTING: usize = 75;
     pub const STATIONARY: usize = 76;
-    pub const REJECTED: usize = 77;
+    pub const NOISE: usize = 77;
+    pub const ALIGN_WAIT: usize = 81;
+    pub const ALIGN_KNOWN: usize = 82;
+    pub const REJECTED: usize = 83;
 }
 
 /// Decimals written for each column of [`FILTERED_COLUMNS`] (0 for the integer columns).
@@ -184,6 +220,13 @@ const fn decimals() -> [usize; FILTERED_NCOLS] {
     d[col::PHASE] = 0;
     d[col::AIDED] = 0;
     d[col::STATIONARY] = 0;
+    let mut k = 0;
+    while k < 4 {
+        d[col::NOISE + k] = 6;
+        k += 1;
+    }
+    d[col::ALIGN_WAIT] = 0;
+    d[col::ALIGN_KNOWN] = 0;
     d[col::REJECTED] = 0;
     d
 }
@@ -205,6 +248,10 @@ pub(crate) enum Check {
     Coasting,
     /// A degree of observability: `NaN` or in [0, 1].
     Degree,
+    /// A noise ratio: `NaN` or a finite number >= 0.
+    Noise,
+    /// A bit set: an integer in `0..=mask` (every bit within `mask`).
+    Bits(u32),
 }
 
 impl Check {
@@ -220,8 +267,11 @@ impl Check {
             col::OBS..col::PHASE => Check::Degree,
             col::PHASE => Check::Phase,
             col::AIDED | col::STATIONARY => Check::Flag,
-            // `coasting_s`; `rejected` is parsed as an integer and never checked here.
-            _ => Check::Coasting,
+            col::COASTING => Check::Coasting,
+            col::NOISE..col::ALIGN_WAIT => Check::Noise,
+            col::ALIGN_WAIT => Check::Bits(ALIGN_WAIT_MASK),
+            // `align_known`; `rejected` is parsed as an integer and never checked here.
+            _ => Check::Bits(known::ALL),
         }
     }
 
@@ -235,6 +285,10 @@ impl Check {
             Check::Flag => x == 0.0 || x == 1.0,
             Check::Coasting => !x.is_nan(),
             Check::Degree => x.is_nan() || (0.0..=1.0).contains(&x),
+            Check::Noise => x.is_nan() || (x.is_finite() && x >= 0.0),
+            Check::Bits(mask) => {
+                (0.0..=f64::from(mask)).contains(&x) && x.fract() == 0.0 && (x as u32) & !mask == 0
+            }
         };
         if ok {
             return None;
@@ -247,6 +301,8 @@ impl Check {
             Check::Flag => "a flag (0 or 1)",
             Check::Coasting => "a time (a number or inf, not NaN)",
             Check::Degree => "a degree of observability (in [0, 1], or NaN)",
+            Check::Noise => "a noise ratio (a number >= 0, or NaN)",
+            Check::Bits(_) => "a bit set (an integer of the documented bits)",
         })
     }
 }
@@ -330,9 +386,24 @@ pub struct FilteredRow {
     pub coasting_s: f64,
     /// The stationary detector reports rest.
     pub stationary: bool,
+    /// The noise in use over the configured: gyro, accelerometer, GNSS position, GNSS
+    /// velocity (`NaN` unknown: a version 1 file).
+    pub noise: [f64; 4],
+    /// What the alignment waits for ([`align_wait`] bits; 0 once aligned).
+    pub align_waiting_for: u32,
+    /// Which groups are known ([`known`] bits).
+    pub align_known: u32,
     /// Total measurements rejected so far.
     pub rejected: u64,
 }
+
+/// Every [`align_wait`] bit.
+const ALIGN_WAIT_MASK: u32 = align_wait::GNSS_FIX
+    | align_wait::REST
+    | align_wait::LEVEL_TIME
+    | align_wait::SPEED
+    | align_wait::HEADING
+    | align_wait::RESET;
 
 /// Standard deviation of a variance; `NaN` for a negative or `NaN` variance.
 fn sigma_of(var: f64) -> f64 {
@@ -410,6 +481,14 @@ impl FilteredRow {
             aided: e.status.aided,
             coasting_s: e.status.coasting_s,
             stationary: e.status.stationary,
+            noise: [
+                e.status.noise.gyro,
+                e.status.noise.accel,
+                e.status.noise.gnss_pos,
+                e.status.noise.gnss_vel,
+            ],
+            align_waiting_for: e.status.align.waiting_for,
+            align_known: e.status.align.known,
             rejected: e.status.rejected_total,
         }
     }
@@ -453,6 +532,9 @@ impl FilteredRow {
         v[col::AIDED] = f64::from(u8::from(self.aided));
         v[col::COASTING] = self.coasting_s;
         v[col::STATIONARY] = f64::from(u8::from(self.stationary));
+        v[col::NOISE..col::ALIGN_WAIT].copy_from_slice(&self.noise);
+        v[col::ALIGN_WAIT] = f64::from(self.align_waiting_for);
+        v[col::ALIGN_KNOWN] = f64::from(self.align_known);
         v
     }
 
@@ -500,8 +582,26 @@ impl FilteredRow {
             aided: v[col::AIDED] == 1.0,
             coasting_s: v[col::COASTING],
             stationary: v[col::STATIONARY] == 1.0,
+            noise: std::array::from_fn(|k| v[col::NOISE + k]),
+            align_waiting_for: v[col::ALIGN_WAIT] as u32,
+            align_known: v[col::ALIGN_KNOWN] as u32,
             rejected,
         })
+    }
+
+    /// The values of a version 1 row (every column but `rejected`) as the values of the
+    /// current version: noise `NaN`, nothing waited for, every group known when running.
+    pub fn values_from_v1(v1: &[f64; FILTERED_NCOLS_V1 - 1]) -> [f64; FILTERED_NCOLS - 1] {
+        let mut v = [f64::NAN; FILTERED_NCOLS - 1];
+        v[..col::NOISE].copy_from_slice(v1);
+        v[col::ALIGN_WAIT] = 0.0;
+        // A phase that is not a phase is refused later, by the checks of `from_values`.
+        v[col::ALIGN_KNOWN] = if v1[col::PHASE] == 3.0 {
+            f64::from(known::ALL)
+        } else {
+            0.0
+        };
+        v
     }
 }
 
@@ -521,6 +621,11 @@ mod tests {
         assert_eq!(FILTERED_COLUMNS[col::SIGMA_SF], "sigma_sf_acc_x");
         assert_eq!(FILTERED_COLUMNS[col::PHASE], "phase");
         assert_eq!(FILTERED_COLUMNS[col::REJECTED], "rejected");
+        assert_eq!(FILTERED_COLUMNS[col::NOISE], "noise_gyro");
+        assert_eq!(FILTERED_COLUMNS[col::ALIGN_WAIT], "align_waiting_for");
+        assert_eq!(FILTERED_COLUMNS[col::ALIGN_KNOWN], "align_known");
+        assert_eq!(FILTERED_COLUMNS_V1[FILTERED_NCOLS_V1 - 1], "rejected");
+        assert_eq!(FILTERED_COLUMNS_V1[..col::NOISE], FILTERED_COLUMNS[..col::NOISE]);
         assert_eq!(FILTERED_COLUMNS[col::OBS], "obs_pos_n");
         for (i, name) in FILTERED_COLUMNS.iter().enumerate() {
             if name.starts_with("obs_") {
@@ -531,7 +636,8 @@ mod tests {
             let gyro = name.contains("gyro") && name.contains("bias");
             let expect = match Check::of(i) {
                 Check::Corr => 12,
-                Check::Phase | Check::Flag => 0,
+                Check::Phase | Check::Flag | Check::Bits(_) => 0,
+                Check::Noise => 6,
                 _ if i == col::REJECTED => 0,
                 _ if gyro => 12,
                 _ if i < 10 => NAV_DECIMALS[i],

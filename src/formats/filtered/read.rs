@@ -4,13 +4,18 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-use super::{Check, FILTERED_COLUMNS, FILTERED_NCOLS, FilteredRow, col};
+use super::{
+    Check, FILTERED_COLUMNS, FILTERED_COLUMNS_V1, FILTERED_NCOLS, FILTERED_NCOLS_V1, FilteredRow,
+    col,
+};
 use crate::formats::error::{LineError, ReadError};
 use crate::formats::text::{Lines, NonFinitePolicy, Separator, columns, expect_header, parse_row};
 
-/// True when `line` is the filtered CSV header (columns compared after trimming).
+/// True when `line` is a filtered CSV header, of the current version or version 1 (columns
+/// compared after trimming).
 pub fn is_filtered_header(line: &[u8]) -> bool {
     crate::formats::text::is_header(line, &FILTERED_COLUMNS)
+        || crate::formats::text::is_header(line, &FILTERED_COLUMNS_V1)
 }
 
 /// One filtered row and the line it came from.
@@ -26,11 +31,14 @@ pub struct FilteredRecord {
 /// the first error (which names the file, the line and the reason).
 ///
 /// Blank and `#` lines are skipped (and counted in line numbers); the header must match
-/// [`FILTERED_COLUMNS`] exactly (after trimming columns); rows must have exactly 78 columns.
+/// [`FILTERED_COLUMNS`] (84 columns) or, for a version 1 file, [`FILTERED_COLUMNS_V1`] (78
+/// columns) exactly (after trimming columns); rows must have the header's column count.
 #[derive(Debug)]
 pub struct FilteredReader<R> {
     lines: Lines<R>,
     done: bool,
+    /// A version 1 file.
+    v1: bool,
 }
 
 impl FilteredReader<BufReader<File>> {
@@ -50,22 +58,41 @@ impl<R: BufRead> FilteredReader<R> {
     /// A reader of `reader`, named `file` in errors; reads and checks the header.
     pub fn new(reader: R, file: impl Into<String>) -> Result<Self, ReadError> {
         let mut lines = Lines::new(reader, file);
-        expect_header(&mut lines, &[&FILTERED_COLUMNS])?;
-        Ok(Self { lines, done: false })
+        let v1 = expect_header(&mut lines, &[&FILTERED_COLUMNS, &FILTERED_COLUMNS_V1])? == 1;
+        Ok(Self {
+            lines,
+            done: false,
+            v1,
+        })
     }
 
     fn parse_current(&self) -> Result<FilteredRecord, ReadError> {
         let line = self.lines.line();
-        let (v, _) = parse_row::<{ FILTERED_NCOLS - 1 }>(
-            line,
-            Separator::Comma,
-            FILTERED_COLUMNS[..FILTERED_NCOLS - 1]
-                .try_into()
-                .expect("56 names"),
-            Some(FILTERED_NCOLS),
-            NonFinitePolicy::Pass,
-        )
-        .map_err(|e| self.lines.error(e))?;
+        let (v, ncols) = if self.v1 {
+            let (v1, _) = parse_row::<{ FILTERED_NCOLS_V1 - 1 }>(
+                line,
+                Separator::Comma,
+                FILTERED_COLUMNS_V1[..FILTERED_NCOLS_V1 - 1]
+                    .try_into()
+                    .expect("77 names"),
+                Some(FILTERED_NCOLS_V1),
+                NonFinitePolicy::Pass,
+            )
+            .map_err(|e| self.lines.error(e))?;
+            (FilteredRow::values_from_v1(&v1), FILTERED_NCOLS_V1)
+        } else {
+            let (v, _) = parse_row::<{ FILTERED_NCOLS - 1 }>(
+                line,
+                Separator::Comma,
+                FILTERED_COLUMNS[..FILTERED_NCOLS - 1]
+                    .try_into()
+                    .expect("83 names"),
+                Some(FILTERED_NCOLS),
+                NonFinitePolicy::Pass,
+            )
+            .map_err(|e| self.lines.error(e))?;
+            (v, FILTERED_NCOLS)
+        };
         // The column count is checked: the last column follows the last comma.
         let last = line
             .rsplit(|&b| b == b',')
@@ -78,9 +105,9 @@ impl<R: BufRead> FilteredReader<R> {
         };
         let rejected = parse_count(last).ok_or_else(|| {
             self.lines.error(LineError::OutOfRange {
-                column: FILTERED_NCOLS,
+                column: ncols,
                 name: FILTERED_COLUMNS[col::REJECTED],
-                text: column_text(col::REJECTED),
+                text: column_text(ncols - 1),
                 expected: "a count (an integer >= 0)",
             })
         })?;
