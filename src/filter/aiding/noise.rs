@@ -59,7 +59,7 @@ impl RestAllan {
 
     /// Adds one increment; `stationary` false breaks the chain of contiguous chunks.
     pub fn add(&mut self, inc: &ImuIncrement, stationary: bool) {
-        if !stationary || !(inc.dt > 0.0) {
+        if !stationary || inc.dt.is_nan() || inc.dt <= 0.0 {
             self.dth = Vector3::zeros();
             self.dv = Vector3::zeros();
             self.len = 0.0;
