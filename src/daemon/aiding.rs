@@ -204,17 +204,11 @@ impl AlignLog {
         let due = self
             .logged
             .is_none_or(|(_, t)| now_ns - t >= ALIGN_REPEAT_NS);
-        let log = if changed && unlogged {
-            match self.changes.allow(now_ns) {
-                Some(_) => true,
-                None => {
-                    self.suppressed += 1;
-                    false
-                }
-            }
-        } else {
-            false
-        };
+        // A change back to what was logged last is not worth a line, but is counted.
+        let log = changed && unlogged && self.changes.allow(now_ns).is_some();
+        if changed && !log {
+            self.suppressed += 1;
+        }
         (log || due).then(|| {
             self.logged = Some((w, now_ns));
             AlignEvent::Waiting {
