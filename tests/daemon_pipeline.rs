@@ -18,7 +18,7 @@ use navd::filter::config::AidingConfig;
 use navd::filter::navigator::AidedNavigator;
 use navd::filter::nominal::NominalConfig;
 use navd::imu::{ImuLimits, ImuSample, IncrementBuilder, SampleKind};
-use navd::ipc::abi::{NavSolution, health_flags, solution_flags};
+use navd::ipc::abi::{NavSolution, health_flags, solution_flags, solution_valid};
 use navd::measurements::Aid;
 use navd::sim::{Scenario, Simulator};
 
@@ -250,9 +250,23 @@ fn the_threaded_pipeline_gives_the_lock_step_numbers_for_every_sample() {
         "the filter fed back only {applied} corrections"
     );
     assert_eq!(sols.len(), reference.len());
+    let mut compared = 0;
     for (k, (s, (t, state, sensors))) in sols.iter().zip(&reference).enumerate() {
         assert_eq!(s.seq, k as u64);
         assert_eq!(s.t_imu_ns, navd::daemon::clock::s_to_ns(*t));
+        // Until the start is applied the solution holds what the alignment knows (not the
+        // nominal's state; see `solution_is_useful_from_the_first_fix`): the sensor
+        // estimates only.
+        assert_eq!(
+            s.bias_gyro_rps.map(f64::to_bits),
+            <[f64; 3]>::from(sensors.b_g).map(f64::to_bits)
+        );
+        if s.flags & solution_flags::ALIGNED == 0 {
+            assert_eq!(s.valid & solution_valid::HEADING, 0);
+            continue;
+        }
+        assert_eq!(s.valid, solution_valid::ALL);
+        compared += 1;
         let q = state.q_b_n.quaternion();
         let ours = [
             s.lat_rad,
@@ -294,6 +308,12 @@ fn the_threaded_pipeline_gives_the_lock_step_numbers_for_every_sample() {
         0,
         "the filter is not running"
     );
+    // From a given state the filter runs within a fraction of a second.
+    assert!(
+        10 * compared > 9 * sols.len(),
+        "{compared} of {}",
+        sols.len()
+    );
 }
 
 #[test]
@@ -317,10 +337,29 @@ fn bad_samples_are_counted_and_never_reach_the_state() {
     let sols = got.lock().unwrap();
     // Every good increment is published; the rejected increments are lost intervals.
     assert_eq!(sols.len(), n - 1 - 2);
-    assert!(
-        sols.iter()
-            .all(|s| s.lat_rad.is_finite() && s.v_n_mps.iter().all(|v| v.is_finite()))
-    );
+    // What is published is finite where `valid` says so, and NaN (never 0) elsewhere.
+    for s in sols.iter() {
+        let pos = [s.lat_rad, s.lon_rad, s.h_m];
+        if s.valid & solution_valid::POSITION != 0 {
+            assert!(
+                pos.iter().all(|x| x.is_finite()) && s.lat_rad != 0.0,
+                "{s:?}"
+            );
+        } else {
+            assert!(pos.iter().all(|x| x.is_nan()), "{s:?}");
+        }
+        if s.valid & solution_valid::VELOCITY != 0 {
+            assert!(s.v_n_mps.iter().all(|v| v.is_finite()), "{s:?}");
+        } else {
+            assert!(s.v_n_mps.iter().all(|v| v.is_nan()), "{s:?}");
+        }
+        assert!(
+            s.w_ib_b_rps
+                .iter()
+                .chain(&s.f_b_mps2)
+                .all(|x| x.is_finite())
+        );
+    }
     assert!(sols.windows(2).all(|w| w[1].seq == w[0].seq + 1));
     assert_eq!(sols.last().unwrap().rejected_imu_samples, 3);
 }
@@ -390,4 +429,122 @@ fn a_silent_imu_is_reported_within_three_periods() {
     assert_ne!(last.flags & solution_flags::INVALID, 0);
     assert_eq!(sols.len(), 199 + 1, "199 increments and one lost notice");
     p.stop();
+}
+
+#[test]
+fn solution_is_useful_from_the_first_fix() {
+    // drive15 from the start, no given state: 60 s at rest while levelling (GNSS fixes from
+    // the start), then moving until the course gives the heading (within 10 s).
+    let d = drive(85.0);
+    let lever = d.cfg.gnss.lever_arm_b;
+    let fixes: Vec<navd::gnss::GnssFix> = d
+        .aids
+        .iter()
+        .filter_map(|a| match a {
+            Aid::Gnss(f) => Some(*f),
+            _ => None,
+        })
+        .collect();
+    // Paced at 10 times real time, so that the aiding thread keeps up (as fast as possible,
+    // the record queue would overflow and the start could not be applied).
+    let got = Arc::new(Mutex::new(Vec::new()));
+    let p = Pipeline::start(spec(&d, d.samples.clone(), 10.0, usize::MAX, got.clone())).unwrap();
+    let p = run_to_end(p, Duration::from_secs(60));
+    let status = StatusBuilder::new(1024).build(&p);
+    assert_eq!(p.shared.mech.record_queue_full.get(), 0);
+    let sols = got.lock().unwrap();
+    let aligning: Vec<&NavSolution> = sols
+        .iter()
+        .filter(|s| s.flags & solution_flags::ALIGNING != 0)
+        .collect();
+    let with_fix: Vec<&&NavSolution> = aligning
+        .iter()
+        .filter(|s| s.valid & solution_valid::POSITION != 0)
+        .collect();
+    println!(
+        "{} solutions, {} aligning, {} of them with a position",
+        sols.len(),
+        aligning.len(),
+        with_fix.len()
+    );
+    assert!(with_fix.len() > 200, "{}", with_fix.len());
+    let levelled = with_fix
+        .iter()
+        .filter(|s| s.valid & solution_valid::ATTITUDE != 0)
+        .count();
+    assert!(levelled > 100, "{levelled}");
+    for s in &aligning {
+        assert_ne!(s.flags & solution_flags::INVALID, 0);
+        // No heading while aligning: yaw and quaternion unknown, and said so.
+        assert_eq!(s.valid & solution_valid::HEADING, 0);
+        assert!(s.euler_rad[2].is_nan() && s.q_b_n.iter().all(|x| x.is_nan()));
+        assert!(s.sigma_att_n_rad[2].is_nan());
+        if s.valid & solution_valid::POSITION == 0 {
+            assert!(s.lat_rad.is_nan() && s.lon_rad.is_nan() && s.h_m.is_nan());
+        }
+        if s.valid & solution_valid::ATTITUDE != 0 {
+            assert!(
+                s.euler_rad[0].abs() < 0.1 && s.euler_rad[1].abs() < 0.1,
+                "{s:?}"
+            );
+        } else {
+            assert!(s.euler_rad[0].is_nan() && s.euler_rad[1].is_nan());
+        }
+    }
+    for s in &with_fix {
+        // The position of a fix (the antenna's: only the lever arm's vertical part applied).
+        assert!(s.lat_rad != 0.0 && s.lon_rad != 0.0 && s.h_m != 0.0);
+        let fix = fixes
+            .iter()
+            .find(|f| f.pos.lat == s.lat_rad && f.pos.lon == s.lon_rad)
+            .unwrap_or_else(|| panic!("no fix at {} {}", s.lat_rad, s.lon_rad));
+        assert!((s.h_m - fix.pos.h).abs() <= lever.z.abs() + 1e-9, "{s:?}");
+        // The unapplied horizontal lever arm is in the sigma.
+        let l_h = lever.xy().norm();
+        assert!(
+            s.sigma_pos_n_m[0] >= l_h && s.sigma_pos_n_m[1] >= l_h,
+            "{:?}",
+            s.sigma_pos_n_m
+        );
+        assert!(s.sigma_pos_n_m[0] >= fix.sigma_pos_n.x);
+        assert_eq!(s.cov_pos_n_m2[0], s.sigma_pos_n_m[0].powi(2));
+    }
+    // Then the filter runs: every group valid, the covariance the filter's.
+    let running: Vec<&NavSolution> = sols
+        .iter()
+        .filter(|s| s.flags & solution_flags::ALIGNED != 0)
+        .collect();
+    assert!(running.len() > 1000, "{} running", running.len());
+    for s in &running {
+        assert_eq!(s.valid, solution_valid::ALL);
+        assert!(s.q_b_n.iter().chain(&s.cov_pos_n_m2).all(|x| x.is_finite()));
+        assert!(s.cov_att_n_rad2[0] > 0.0 && s.cov_att_n_rad2[5] > 0.0);
+    }
+    // The status says the filter aligned, with the noise scale it uses.
+    assert_eq!(status.align_waiting_for, 0);
+    assert_eq!(status.align_known, solution_valid::ALL);
+    assert!(status.noise_scale.iter().all(|x| x.is_finite() && *x > 0.0));
+}
+
+#[test]
+fn while_waiting_the_status_says_what_for() {
+    // 3 s of drive15 without GNSS: levelling at rest, no fix ever.
+    let mut d = drive(3.0);
+    d.aids.clear();
+    let got = Arc::new(Mutex::new(Vec::new()));
+    let p = Pipeline::start(spec(&d, d.samples.clone(), 0.0, usize::MAX, got.clone())).unwrap();
+    let p = run_to_end(p, Duration::from_secs(30));
+    let status = StatusBuilder::new(1024).build(&p);
+    use navd::filter::status::align_wait;
+    assert_ne!(
+        status.align_waiting_for & align_wait::GNSS_FIX,
+        0,
+        "{status:?}"
+    );
+    assert_eq!(status.align_known & solution_valid::POSITION, 0);
+    assert_eq!(status.health & health_flags::ALIGNED, 0);
+    let sols = got.lock().unwrap();
+    let last = sols.last().unwrap();
+    assert_eq!(last.valid & solution_valid::POSITION, 0);
+    assert!(last.lat_rad.is_nan(), "{last:?}");
 }

@@ -149,13 +149,25 @@ fn a_replayed_drive_gives_navd_replays_solutions_with_contiguous_sequences() {
     );
     assert_eq!(last.solutions_published, (want.len() + lost) as u64);
 
-    // The same numbers: the nominal state and what is derived from it, bit for bit.
+    // The same numbers: the nominal state and what is derived from it, bit for bit, once
+    // both run. While aligning, the position, velocity and levelling come from the latest
+    // filter view, which in the daemon depends on thread timing: there only the measured
+    // rates, specific force and sensor estimates are the same.
+    let mut running = 0;
     for (k, (a, b)) in got.iter().zip(&want).enumerate() {
+        let both_run = a.flags & b.flags & solution_flags::ALIGNED != 0;
+        running += usize::from(both_run);
         let state = |s: &NavSolution| {
-            let mut v = vec![s.t_imu_ns as f64, s.lat_rad, s.lon_rad, s.h_m];
-            v.extend(s.v_n_mps);
-            v.extend(s.q_b_n);
-            v.extend(s.euler_rad);
+            let mut v = vec![s.t_imu_ns as f64];
+            if both_run {
+                v.extend([s.lat_rad, s.lon_rad, s.h_m]);
+                v.extend(s.v_n_mps);
+                v.extend(s.q_b_n);
+                v.extend(s.euler_rad);
+            } else if s.flags & solution_flags::ALIGNED == 0 {
+                // Never a heading while aligning.
+                assert!(s.q_b_n.iter().all(|x| x.is_nan()), "{s:?}");
+            }
             v.extend(s.w_ib_b_rps);
             v.extend(s.f_b_mps2);
             v.extend(s.bias_acc_mps2);
@@ -164,6 +176,11 @@ fn a_replayed_drive_gives_navd_replays_solutions_with_contiguous_sequences() {
         };
         assert_eq!(state(a), state(b), "solution {k} differs");
     }
+    assert!(
+        2 * running > got.len(),
+        "{running} of {} running",
+        got.len()
+    );
     // The daemon aligned and was aided by GNSS like the replay.
     let end = got.last().unwrap();
     assert!(end.flags & solution_flags::ALIGNED != 0, "{:#x}", end.flags);
@@ -209,7 +226,12 @@ fn sigterm_stops_the_daemon_within_a_second_and_the_stream_ends_whole() {
     }
     for (k, s) in got.iter().enumerate() {
         assert_eq!(s.seq, k as u64, "sequence gap at {k}");
-        assert!(s.lat_rad.is_finite() && s.h_m.is_finite());
+        // A position from the first fix on (NaN, never 0, before).
+        if s.valid & navd::ipc::abi::solution_valid::POSITION != 0 {
+            assert!(s.lat_rad.is_finite() && s.h_m.is_finite() && s.lat_rad != 0.0);
+        } else {
+            assert!(s.lat_rad.is_nan() && s.h_m.is_nan());
+        }
     }
     // 200 Hz while it ran.
     let span_s = (got.last().unwrap().t_imu_ns - got[0].t_imu_ns) as f64 * 1e-9;

@@ -4,8 +4,7 @@
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 use navd::earth::Geodetic;
 use navd::filter::aiding::{
-    AlignStatus, AligningEstimate, FilteredEpoch, NoiseScale, PhaseKind, Status, align_wait,
-    known,
+    AlignStatus, AligningEstimate, FilteredEpoch, NoiseScale, PhaseKind, Status, align_wait, known,
 };
 use navd::filter::sensors::SensorEstimates;
 use navd::formats::filtered::{DECIMALS, FILTERED_COLUMNS, FILTERED_COLUMNS_V1};
@@ -381,7 +380,10 @@ fn a_version_1_file_reads_without_the_noise_and_alignment_columns() {
     assert_eq!(back.len(), 1);
     assert!(back[0].noise.iter().all(|x| x.is_nan()));
     // Running: every group known, nothing waited for.
-    assert_eq!((back[0].align_waiting_for, back[0].align_known), (0, known::ALL));
+    assert_eq!(
+        (back[0].align_waiting_for, back[0].align_known),
+        (0, known::ALL)
+    );
     assert_eq!(back[0].rejected, 3);
     // A version 1 row under a version 2 header is refused, and the other way round.
     let err = read(&format!("{}\n{row}\n", FILTERED_COLUMNS.join(",")))

@@ -11,7 +11,7 @@
 mod ipc_common;
 
 use ipc_common::layout::rust_layouts;
-use navd::ipc::abi::{LAYOUT_VERSION, STATUS_LAYOUT_VERSION};
+use navd::ipc::abi::{LAYOUT_VERSION, SOLUTION_LAYOUT_VERSION, STATUS_LAYOUT_VERSION};
 
 /// (field, offset in bytes, type, unit).
 type Row = (&'static str, usize, &'static str, &'static str);
@@ -90,6 +90,31 @@ const NAV_SOLUTION: &[Row] = &[
     ("coasting_s", 336, "f64", "s, inf before the first fix"),
     ("rejected_measurements", 344, "u64", "count"),
     ("rejected_imu_samples", 352, "u64", "count"),
+    (
+        "valid",
+        360,
+        "u32",
+        "solution_valid bits: position, velocity, attitude, heading",
+    ),
+    ("reserved0", 364, "u32", "0"),
+    (
+        "cov_pos_n_m2",
+        368,
+        "[f64; 6]",
+        "m^2, NED upper triangle NN, NE, ND, EE, ED, DD; NaN unknown",
+    ),
+    (
+        "cov_vel_n_m2ps2",
+        416,
+        "[f64; 6]",
+        "m^2/s^2, NED upper triangle as cov_pos_n_m2",
+    ),
+    (
+        "cov_att_n_rad2",
+        464,
+        "[f64; 6]",
+        "rad^2, about N, E, D, upper triangle as cov_pos_n_m2",
+    ),
 ];
 
 const LATENCY_PERCENTILES: &[Row] = &[
@@ -156,13 +181,26 @@ const NAV_STATUS: &[Row] = &[
     ("arrival_to_publish", 552, "LatencyPercentiles", "ns"),
     ("imu_silence_s", 600, "f64", "s"),
     ("imu_lost_samples", 608, "u64", "count"),
+    (
+        "noise_scale",
+        616,
+        "[f64; 4]",
+        "ratio to configured: gyro, accel, GNSS pos, GNSS vel",
+    ),
+    (
+        "align_waiting_for",
+        648,
+        "u32",
+        "align_wait bits, 0 aligned",
+    ),
+    ("align_known", 652, "u32", "solution_valid bits"),
 ];
 
 /// (Rust type, iceoryx2 type name, size, alignment, fields).
 const MESSAGES: &[(&str, &str, usize, usize, &[Row])] = &[
     ("ImuSampleMsg", "navd::ImuSample_v1", 96, 8, IMU_SAMPLE),
     ("GnssFixMsg", "navd::GnssFix_v1", 152, 8, GNSS_FIX),
-    ("NavSolution", "navd::NavSolution_v1", 360, 8, NAV_SOLUTION),
+    ("NavSolution", "navd::NavSolution_v2", 512, 8, NAV_SOLUTION),
     (
         "LatencyPercentiles",
         "navd::LatencyPercentiles_v1",
@@ -170,7 +208,7 @@ const MESSAGES: &[(&str, &str, usize, usize, &[Row])] = &[
         8,
         LATENCY_PERCENTILES,
     ),
-    ("NavStatus", "navd::NavStatus_v2", 616, 8, NAV_STATUS),
+    ("NavStatus", "navd::NavStatus_v3", 656, 8, NAV_STATUS),
 ];
 
 /// Size in bytes of a type as the table writes it.
@@ -230,12 +268,13 @@ fn the_fields_tile_each_message_without_implicit_padding() {
 #[test]
 fn the_type_names_carry_the_layout_version() {
     assert_eq!(LAYOUT_VERSION, 1);
-    assert_eq!(STATUS_LAYOUT_VERSION, 2);
+    assert_eq!(SOLUTION_LAYOUT_VERSION, 2);
+    assert_eq!(STATUS_LAYOUT_VERSION, 3);
     for &(name, type_name, ..) in MESSAGES {
-        let version = if name == "NavStatus" {
-            STATUS_LAYOUT_VERSION
-        } else {
-            LAYOUT_VERSION
+        let version = match name {
+            "NavStatus" => STATUS_LAYOUT_VERSION,
+            "NavSolution" => SOLUTION_LAYOUT_VERSION,
+            _ => LAYOUT_VERSION,
         };
         assert!(type_name.starts_with("navd::"), "{type_name}");
         assert!(type_name.ends_with(&format!("_v{version}")), "{type_name}");

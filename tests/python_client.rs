@@ -191,8 +191,16 @@ fn receive_case(test: &str, python_first: bool) {
         line.contains(" health imu_ok|gnss_ok|aligned|degraded running "),
         "{line}"
     );
-    // The last field of the layout (imu_lost_samples = 50 + seq).
     assert!(line.contains(" lost 53 "), "{line}");
+    // The last fields of the layout (NavStatus_v3): what the alignment waits for, what it
+    // knows, the noise scale.
+    assert!(
+        line.ends_with(
+            " waiting for gnss_fix|heading known position|velocity|attitude \
+             noise 1.00 4.50 nan 0.75"
+        ),
+        "{line}"
+    );
 }
 
 #[test]
@@ -289,11 +297,21 @@ fn the_client_receives_a_running_navds_solutions() {
         assert!((dt - 0.005).abs() < 1e-6, "{dt}");
         assert!(w[1].t_publish_ns >= w[1].t_arrival_ns);
     }
+    use navd::ipc::abi::{solution_flags, solution_valid};
     for g in &got {
-        assert_eq!(g.layout_version, navd::ipc::abi::LAYOUT_VERSION);
-        // Before the alignment the solution is flagged invalid and holds no position.
-        if g.flags & navd::ipc::abi::solution_flags::INVALID != 0 {
-            continue;
+        assert_eq!(g.layout_version, navd::ipc::abi::SOLUTION_LAYOUT_VERSION);
+        // Before the alignment the solution is flagged ALIGNING|INVALID and holds what is
+        // known: the position of the first fix (its bit in `valid`), never a zero for an
+        // unknown; the heading is not known.
+        if g.flags & solution_flags::INVALID != 0 {
+            assert_ne!(g.valid & solution_valid::HEADING, solution_valid::HEADING);
+            assert!(g.euler_rad[2].is_nan() && g.q_b_n.iter().all(|x| x.is_nan()));
+            if g.valid & solution_valid::POSITION == 0 {
+                assert!(g.lat_rad.is_nan() && g.h_m.is_nan(), "{g:?}");
+                continue;
+            }
+        } else {
+            assert_eq!(g.valid, solution_valid::ALL);
         }
         assert!(
             (g.lat_rad.to_degrees() - 30.5).abs() < 1e-3,

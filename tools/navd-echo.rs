@@ -28,6 +28,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, ValueEnum};
 use iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSetBuilder, ipc};
 use navd::daemon::clock::monotonic_ns;
+use navd::filter::status::align_wait;
 use navd::formats::solution::SolutionWriter;
 use navd::ipc::abi::{NavSolution, NavStatus};
 use navd::ipc::describe::{FlagWords, percentiles_us, phase_name};
@@ -177,7 +178,7 @@ fn solution_line(s: &NavSolution, t_recv_ns: i64) -> String {
     format!(
         "#{} t {:.6} s  lat {:.8} lon {:.8} deg h {:.3} m  v_n {:.3} {:.3} {:.3} m/s  \
          rpy {:.3} {:.3} {:.3} deg  sigma pos {:.2} {:.2} {:.2} m vel {:.3} {:.3} {:.3} m/s \
-         att {:.3} {:.3} {:.3} deg  {} {}  arrival->publish {} us publish->receive {} us",
+         att {:.3} {:.3} {:.3} deg  {} {} valid {}  arrival->publish {} us publish->receive {} us",
         s.seq,
         s.t_imu_ns as f64 * 1e-9,
         deg(s.lat_rad),
@@ -200,6 +201,7 @@ fn solution_line(s: &NavSolution, t_recv_ns: i64) -> String {
         sy,
         FlagWords::solution(s.flags),
         phase_name(s.phase),
+        FlagWords::valid(s.valid),
         latency(s.t_arrival_ns, s.t_publish_ns),
         latency(s.t_publish_ns, t_recv_ns),
     )
@@ -213,7 +215,8 @@ fn status_line(s: &NavStatus) -> String {
          {:.1} Hz  imu {} received, rejected {nf} non-finite {range} range {order} order {gap} \
          gap, lost before navd {}, queue full {} (high {} of {})  records full {} (high {})  solutions {} failed {}  \
          gnss {} invalid {}  corrections {} late {}  too old {}  reacquisitions {}  nis pos \
-         {:.2} vel {:.2}  silence {:.3} s  arrival->publish {}  mech {}",
+         {:.2} vel {:.2}  silence {:.3} s  arrival->publish {}  mech {}  align waiting for \
+         {} known {}  noise gyro {:.2} accel {:.2} gnss pos {:.2} vel {:.2}",
         s.seq,
         s.uptime_s,
         FlagWords::health(s.health),
@@ -242,6 +245,12 @@ fn status_line(s: &NavStatus) -> String {
         s.imu_silence_s,
         percentiles_us(&s.arrival_to_publish),
         percentiles_us(&s.mech_latency),
+        align_wait::describe(s.align_waiting_for),
+        FlagWords::valid(s.align_known),
+        s.noise_scale[0],
+        s.noise_scale[1],
+        s.noise_scale[2],
+        s.noise_scale[3],
     )
 }
 

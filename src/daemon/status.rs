@@ -152,6 +152,16 @@ impl StatusBuilder {
                 (now - last_arrival) as f64 * 1e-9
             },
             imu_lost_samples: lost_samples,
+            noise_scale: view.map_or([f64::NAN; 4], |v| {
+                [
+                    v.noise.gyro,
+                    v.noise.accel,
+                    v.noise.gnss_pos,
+                    v.noise.gnss_vel,
+                ]
+            }),
+            align_waiting_for: view.map_or(0, |v| v.align.waiting_for),
+            align_known: view.map_or(0, |v| v.align.known),
         };
         self.seq += 1;
         self.prev_ns = now;
@@ -171,8 +181,16 @@ pub fn status_line(s: &NavStatus) -> String {
         .get(s.phase as usize)
         .copied()
         .unwrap_or("?");
+    let waiting = if s.align_waiting_for != 0 {
+        format!(
+            " (waiting for {})",
+            crate::filter::status::align_wait::describe(s.align_waiting_for)
+        )
+    } else {
+        String::new()
+    };
     format!(
-        "{phase}; IMU {:.0} Hz, GNSS {:.1} Hz, {} solutions; drops {}, IMU lost before navd {}; \
+        "{phase}{waiting}; IMU {:.0} Hz, GNSS {:.1} Hz, {} solutions; drops {}, IMU lost before navd {}; \
          own p50 {:.1} p99 {:.1} us",
         s.imu_rate_hz,
         s.gnss_rate_hz,

@@ -5,16 +5,23 @@
 //! One header line ([`SOLUTION_COLUMNS`]); integers in decimal, floating-point numbers as the
 //! shortest decimal that reads back to the same `f64` (`NaN`, `inf`), so two files can be
 //! compared number for number. Units are those of the ABI (radians, SI), in the column names.
+//!
+//! Version 2 (with `NavSolution_v2`) appends the validity word `valid` and the covariance
+//! upper triangles (`cov_pos_*_m2`, `cov_vel_*_m2ps2`, `cov_att_*_rad2`, in the order nn, ne,
+//! nd, ee, ed, dd) to the 46 columns of version 1, which keep their places. The reader also
+//! takes version 1 files ([`SOLUTION_COLUMNS_V1`]): `valid` is then derived from the flags
+//! (every group for an `ALIGNED` solution that is not `INVALID`, none otherwise: version 1
+//! wrote zeros while aligning) and the covariances are `NaN`.
 
 use std::io::{Read, Write};
 use std::path::Path;
 
 use super::error::{LineError, ReadError, WriteError};
 use super::fixed::{push_shortest, push_u64};
-use crate::ipc::abi::{LAYOUT_VERSION, NavSolution};
+use crate::ipc::abi::{NavSolution, SOLUTION_LAYOUT_VERSION, solution_flags, solution_valid};
 
 /// Columns of the solution CSV, in file order.
-pub const SOLUTION_COLUMNS: [&str; 46] = [
+pub const SOLUTION_COLUMNS: [&str; 65] = [
     "seq",
     "flags",
     "phase",
@@ -61,7 +68,29 @@ pub const SOLUTION_COLUMNS: [&str; 46] = [
     "coasting_s",
     "rejected_measurements",
     "rejected_imu_samples",
+    "valid",
+    "cov_pos_nn_m2",
+    "cov_pos_ne_m2",
+    "cov_pos_nd_m2",
+    "cov_pos_ee_m2",
+    "cov_pos_ed_m2",
+    "cov_pos_dd_m2",
+    "cov_vel_nn_m2ps2",
+    "cov_vel_ne_m2ps2",
+    "cov_vel_nd_m2ps2",
+    "cov_vel_ee_m2ps2",
+    "cov_vel_ed_m2ps2",
+    "cov_vel_dd_m2ps2",
+    "cov_att_nn_rad2",
+    "cov_att_ne_rad2",
+    "cov_att_nd_rad2",
+    "cov_att_ee_rad2",
+    "cov_att_ed_rad2",
+    "cov_att_dd_rad2",
 ];
+
+/// Columns of version 1 of the file (before `valid` and the covariances): the first 46.
+pub const SOLUTION_COLUMNS_V1: &[&str] = SOLUTION_COLUMNS.split_at(46).0;
 
 fn push_i64(buf: &mut Vec<u8>, v: i64) {
     if v < 0 {
@@ -101,9 +130,22 @@ pub fn push_row(buf: &mut Vec<u8>, s: &NavSolution) {
         buf.push(b',');
         push_shortest(buf, *x);
     }
-    for v in [s.rejected_measurements, s.rejected_imu_samples] {
+    for v in [
+        s.rejected_measurements,
+        s.rejected_imu_samples,
+        u64::from(s.valid),
+    ] {
         buf.push(b',');
         push_u64(buf, v);
+    }
+    for x in s
+        .cov_pos_n_m2
+        .iter()
+        .chain(&s.cov_vel_n_m2ps2)
+        .chain(&s.cov_att_n_rad2)
+    {
+        buf.push(b',');
+        push_shortest(buf, *x);
     }
     buf.push(b'\n');
 }
@@ -168,28 +210,41 @@ pub fn header() -> String {
     SOLUTION_COLUMNS.join(",")
 }
 
-/// Parses one data row (without or with its line ending). `layout_version` is not in the
-/// file: the solution gets [`LAYOUT_VERSION`].
+/// Parses one data row (without or with its line ending) of the current version. The
+/// `layout_version` is not in the file: the solution gets [`SOLUTION_LAYOUT_VERSION`].
 pub fn parse_row(line: &str) -> Result<NavSolution, LineError> {
+    parse_row_of(line, &SOLUTION_COLUMNS)
+}
+
+/// Parses one data row of a version 1 file ([`SOLUTION_COLUMNS_V1`]; see the module
+/// documentation for the fields it has not).
+pub fn parse_row_v1(line: &str) -> Result<NavSolution, LineError> {
+    parse_row_of(line, SOLUTION_COLUMNS_V1)
+}
+
+fn parse_row_of(line: &str, columns: &[&'static str]) -> Result<NavSolution, LineError> {
     let cols: Vec<&str> = line.trim_end().split(',').collect();
-    if cols.len() != SOLUTION_COLUMNS.len() {
+    if cols.len() != columns.len() {
         return Err(LineError::ColumnCount {
-            expected: SOLUTION_COLUMNS.len(),
+            expected: columns.len(),
             found: cols.len(),
         });
     }
     let bad = |k: usize| LineError::BadNumber {
         column: k + 1,
-        name: SOLUTION_COLUMNS[k],
+        name: columns[k],
         text: cols[k].to_string(),
     };
     let u = |k: usize| cols[k].parse::<u64>().map_err(|_| bad(k));
     let i = |k: usize| cols[k].parse::<i64>().map_err(|_| bad(k));
     let f = |k: usize| cols[k].parse::<f64>().map_err(|_| bad(k));
     let f3 = |k: usize| -> Result<[f64; 3], LineError> { Ok([f(k)?, f(k + 1)?, f(k + 2)?]) };
+    let f6 = |k: usize| -> Result<[f64; 6], LineError> {
+        Ok([f(k)?, f(k + 1)?, f(k + 2)?, f(k + 3)?, f(k + 4)?, f(k + 5)?])
+    };
     let small = |k: usize| u32::try_from(u(k)?).map_err(|_| bad(k));
-    Ok(NavSolution {
-        layout_version: LAYOUT_VERSION,
+    let mut s = NavSolution {
+        layout_version: SOLUTION_LAYOUT_VERSION,
         seq: u(0)?,
         flags: small(1)?,
         phase: small(2)?,
@@ -215,15 +270,30 @@ pub fn parse_row(line: &str) -> Result<NavSolution, LineError> {
         coasting_s: f(43)?,
         rejected_measurements: u(44)?,
         rejected_imu_samples: u(45)?,
-    })
+        valid: 0,
+        reserved0: 0,
+        cov_pos_n_m2: [f64::NAN; 6],
+        cov_vel_n_m2ps2: [f64::NAN; 6],
+        cov_att_n_rad2: [f64::NAN; 6],
+    };
+    if columns.len() == SOLUTION_COLUMNS.len() {
+        s.valid = small(46)?;
+        s.cov_pos_n_m2 = f6(47)?;
+        s.cov_vel_n_m2ps2 = f6(53)?;
+        s.cov_att_n_rad2 = f6(59)?;
+    } else if s.flags & solution_flags::ALIGNED != 0 && s.flags & solution_flags::INVALID == 0 {
+        s.valid = solution_valid::ALL;
+    }
+    Ok(s)
 }
 
 /// Parses the text of a whole solution CSV (the header, then rows); `file` names it in errors.
 pub fn parse_solutions(text: &str, file: &str) -> Result<Vec<NavSolution>, ReadError> {
     let mut lines = text.lines().enumerate();
     let header = header();
-    match lines.next() {
-        Some((_, h)) if h.trim_end() == header => {}
+    let parse: fn(&str) -> Result<NavSolution, LineError> = match lines.next() {
+        Some((_, h)) if h.trim_end() == header => parse_row,
+        Some((_, h)) if h.trim_end() == SOLUTION_COLUMNS_V1.join(",") => parse_row_v1,
         Some((_, h)) => {
             return Err(ReadError::Line {
                 file: file.to_owned(),
@@ -240,10 +310,10 @@ pub fn parse_solutions(text: &str, file: &str) -> Result<Vec<NavSolution>, ReadE
                 what: "header",
             });
         }
-    }
+    };
     lines
         .map(|(i, line)| {
-            parse_row(line).map_err(|reason| ReadError::Line {
+            parse(line).map_err(|reason| ReadError::Line {
                 file: file.to_owned(),
                 line: i as u64 + 1,
                 reason,
@@ -297,7 +367,7 @@ mod tests {
     #[test]
     fn a_solution_round_trips_exactly_through_the_csv() {
         let s = NavSolution {
-            layout_version: LAYOUT_VERSION,
+            layout_version: SOLUTION_LAYOUT_VERSION,
             flags: 0b1010,
             seq: u64::MAX - 3,
             t_imu_ns: -5,
@@ -323,6 +393,11 @@ mod tests {
             coasting_s: f64::INFINITY,
             rejected_measurements: 12,
             rejected_imu_samples: 0,
+            valid: solution_valid::POSITION | solution_valid::ATTITUDE,
+            reserved0: 0,
+            cov_pos_n_m2: [4.0, 0.5, f64::NAN, 9.0, -0.0, 1e-300],
+            cov_vel_n_m2ps2: [0.01; 6],
+            cov_att_n_rad2: [f64::INFINITY; 6],
         };
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("s.csv");
@@ -347,6 +422,9 @@ mod tests {
                 &x.sigma_pos_n_m,
                 &x.sigma_vel_n_mps,
                 &x.sigma_att_n_rad,
+                &x.cov_pos_n_m2,
+                &x.cov_vel_n_m2ps2,
+                &x.cov_att_n_rad2,
             ] {
                 v.extend_from_slice(a);
             }
@@ -372,6 +450,7 @@ mod tests {
             )
         );
         assert_eq!((b.gps_week, b.rejected_measurements), (-1, 12));
+        assert_eq!(b.valid, s.valid);
     }
 
     /// A solution with random bits in every field, and often a NaN, an infinity, a negative
@@ -404,6 +483,13 @@ mod tests {
         ] {
             a.iter_mut().for_each(|x| *x = f());
         }
+        for a in [
+            &mut s.cov_pos_n_m2,
+            &mut s.cov_vel_n_m2ps2,
+            &mut s.cov_att_n_rad2,
+        ] {
+            a.iter_mut().for_each(|x| *x = f());
+        }
         s.q_b_n.iter_mut().for_each(|x| *x = f());
         s.coasting_s = f();
         s.flags = rng.random();
@@ -416,6 +502,7 @@ mod tests {
         s.phase = rng.random();
         s.rejected_measurements = rng.random();
         s.rejected_imu_samples = rng.random();
+        s.valid = rng.random();
         s
     }
 
@@ -434,6 +521,7 @@ mod tests {
             u64::from(s.phase),
             s.rejected_measurements,
             s.rejected_imu_samples,
+            u64::from(s.valid),
         ];
         let floats = [s.gps_tow_s, s.lat_rad, s.lon_rad, s.h_m, s.coasting_s]
             .into_iter()
@@ -446,7 +534,10 @@ mod tests {
             .chain(s.bias_gyro_rps)
             .chain(s.sigma_pos_n_m)
             .chain(s.sigma_vel_n_mps)
-            .chain(s.sigma_att_n_rad);
+            .chain(s.sigma_att_n_rad)
+            .chain(s.cov_pos_n_m2)
+            .chain(s.cov_vel_n_m2ps2)
+            .chain(s.cov_att_n_rad2);
         v.extend(floats.map(|x| if x.is_nan() { f64::NAN } else { x }.to_bits()));
         v
     }
@@ -457,8 +548,8 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for _ in 0..2000 {
             let s = random_solution(&mut rng);
-            // The file has one column per field except layout_version (45 fields of the
-            // layout: 11 integers, 35 floats).
+            // The file has one column per field except layout_version and the padding
+            // (66 fields: 12 integers, 54 floats).
             assert_eq!(field_bits(&s).len(), SOLUTION_COLUMNS.len() + 1);
             let mut row = Vec::new();
             push_row(&mut row, &s);
@@ -508,7 +599,7 @@ mod tests {
         assert_eq!(
             parse_row("1,2,3").unwrap_err(),
             LineError::ColumnCount {
-                expected: 46,
+                expected: 65,
                 found: 3
             }
         );
@@ -532,15 +623,36 @@ mod tests {
         let a = read_solutions(&p).unwrap();
         let b = read_solutions_from(&text[..], "mem").unwrap();
         assert_eq!((a.len(), b.len()), (1, 1));
-        // Column k holds k: the 46 columns land in the fields in file order.
+        // Column k holds k: the 65 columns land in the fields in file order.
         assert_eq!(
             (b[0].seq, b[0].gps_week, b[0].rejected_imu_samples),
             (0, 7, 45)
         );
         assert_eq!((b[0].gps_tow_s, b[0].coasting_s), (8.0, 43.0));
+        assert_eq!(b[0].valid, 46);
+        assert_eq!((b[0].cov_pos_n_m2[0], b[0].cov_att_n_rad2[5]), (47.0, 64.0));
         let n = text.len();
         text[n - 2] = 0xff;
         let e = read_solutions_from(&text[..], "mem.csv").unwrap_err();
         assert!(matches!(e, ReadError::Io { .. }), "{e:?}");
+    }
+
+    #[test]
+    fn a_version_1_file_still_reads_with_validity_from_the_flags() {
+        let aligned = "0,6,3,1,2,3,4,-1,NaN,0.5,1.5,25,1,2,3,1,0,0,0,0,0,0,\
+                       0,0,0,0,0,-9.8,0,0,0,0,0,0,1,1,1,0.1,0.1,0.1,0.01,0.01,0.02,0.5,0,0";
+        let aligning = "1,65,0,1,2,3,4,-1,NaN,0,0,0,0,0,0,1,0,0,0,0,0,0,\
+                        0,0,0,0,0,-9.8,0,0,0,0,0,0,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,inf,0,0";
+        let text = format!("{}\n{aligned}\n{aligning}\n", SOLUTION_COLUMNS_V1.join(","));
+        let got = parse_solutions(&text, "v1.csv").unwrap();
+        assert_eq!(got.len(), 2);
+        assert_eq!(got[0].valid, solution_valid::ALL);
+        assert_eq!((got[0].lat_rad, got[0].coasting_s), (0.5, 0.5));
+        assert!(got[0].cov_pos_n_m2.iter().all(|x| x.is_nan()));
+        // ALIGNING|INVALID: version 1 wrote zeros for what it did not know.
+        assert_eq!(got[1].valid, 0);
+        assert_eq!(got[1].layout_version, SOLUTION_LAYOUT_VERSION);
+        // A version 1 row is not a version 2 row.
+        assert!(parse_row(aligned).is_err());
     }
 }

@@ -5,8 +5,9 @@
 //! explicit padding fields, so that its layout is the same for every compiler and language.
 //! Other languages match a service on the **type name** (`#[type_name]`) and on the size and
 //! alignment only: the layout is ours to keep stable. Each message starts with
-//! `layout_version` (the message type's own version: [`LAYOUT_VERSION`] for the IMU, GNSS and
-//! solution messages, [`STATUS_LAYOUT_VERSION`] for the status); a change of any field's
+//! `layout_version` (the message type's own version: [`LAYOUT_VERSION`] for the IMU and GNSS
+//! messages, [`SOLUTION_LAYOUT_VERSION`] for the solution, [`STATUS_LAYOUT_VERSION`] for the
+//! status); a change of any field's
 //! offset, type or meaning, or a field added, increments it (and the type name carries it,
 //! `..._v1`), and `tests/ipc_layout.rs` pins every offset.
 //!
@@ -17,12 +18,16 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Version of the layouts of [`ImuSampleMsg`], [`GnssFixMsg`], [`NavSolution`] and
-/// [`LatencyPercentiles`].
+/// Version of the layouts of [`ImuSampleMsg`], [`GnssFixMsg`] and [`LatencyPercentiles`].
 pub const LAYOUT_VERSION: u32 = 1;
 
-/// Version of the [`NavStatus`] layout (2: `imu_lost_samples` appended).
-pub const STATUS_LAYOUT_VERSION: u32 = 2;
+/// Version of the [`NavSolution`] layout (2: `valid`, `reserved0` and the covariance blocks
+/// `cov_pos_n_m2`, `cov_vel_n_m2ps2`, `cov_att_n_rad2` appended).
+pub const SOLUTION_LAYOUT_VERSION: u32 = 2;
+
+/// Version of the [`NavStatus`] layout (2: `imu_lost_samples` appended; 3: `noise_scale`,
+/// `align_waiting_for` and `align_known` appended).
+pub const STATUS_LAYOUT_VERSION: u32 = 3;
 
 /// What an [`ImuSampleMsg`] carries.
 pub mod imu_kind {
@@ -105,8 +110,13 @@ pub struct GnssFixMsg {
 }
 
 /// Bits of [`NavSolution::flags`].
+///
+/// `INVALID` means "not a full navigation solution": it is set while aligning (with
+/// `ALIGNING`) and when the IMU was lost. What an aligning solution does hold (a position from
+/// the first fix, the velocity, roll and pitch) is in [`NavSolution::valid`].
 pub mod solution_flags {
-    /// The filter is aligning (levelling, waiting for a heading, or resetting).
+    /// The filter is aligning (levelling, waiting for a heading, or resetting); see
+    /// [`NavSolution::valid`] for what is known meanwhile.
     pub const ALIGNING: u32 = 1 << 0;
     /// The filter is running: position, velocity and attitude are valid.
     pub const ALIGNED: u32 = 1 << 1;
@@ -118,16 +128,33 @@ pub mod solution_flags {
     pub const STATIONARY: u32 = 1 << 4;
     /// The IMU source has fallen silent (no sample for three periods): the solution is stale.
     pub const IMU_LOST: u32 = 1 << 5;
-    /// The solution is not valid (before alignment, or the IMU was lost).
+    /// Not a full navigation solution (before alignment, or the IMU was lost); the groups in
+    /// [`NavSolution::valid`] may still hold real values.
     pub const INVALID: u32 = 1 << 6;
+}
+
+/// Bits of [`NavSolution::valid`]: which groups of the solution hold real values (finite and
+/// known; the fields of a group without its bit are `NaN`). Equal to the filter's
+/// [`crate::filter::status::known`] bits.
+pub mod solution_valid {
+    /// `lat_rad`, `lon_rad`, `h_m`, `sigma_pos_n_m` (and `cov_pos_n_m2` where finite).
+    pub const POSITION: u32 = crate::filter::status::known::POSITION;
+    /// `v_n_mps`, `sigma_vel_n_mps` (and `cov_vel_n_m2ps2` where finite).
+    pub const VELOCITY: u32 = crate::filter::status::known::VELOCITY;
+    /// Roll and pitch (`euler_rad[0..2]`) and their sigmas.
+    pub const ATTITUDE: u32 = crate::filter::status::known::ATTITUDE;
+    /// The heading: `euler_rad[2]` (yaw), `q_b_n`, `sigma_att_n_rad[2]`.
+    pub const HEADING: u32 = crate::filter::status::known::HEADING;
+    /// Every group (a running filter).
+    pub const ALL: u32 = POSITION | VELOCITY | ATTITUDE | HEADING;
 }
 
 /// The navigation solution of one IMU epoch (service `navd/solution`).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("navd::NavSolution_v1")]
+#[type_name("navd::NavSolution_v2")]
 pub struct NavSolution {
-    /// [`LAYOUT_VERSION`].
+    /// [`SOLUTION_LAYOUT_VERSION`].
     pub layout_version: u32,
     /// [`solution_flags`] bits.
     pub flags: u32,
@@ -179,6 +206,19 @@ pub struct NavSolution {
     pub rejected_measurements: u64,
     /// IMU samples rejected so far (non-finite, out of range, time not increasing).
     pub rejected_imu_samples: u64,
+    /// [`solution_valid`] bits: which groups hold real values (while aligning, e.g. the
+    /// position of the first fix, the velocity, roll and pitch, without a heading).
+    pub valid: u32,
+    /// Padding (0).
+    pub reserved0: u32,
+    /// Position error covariance, NED (m^2), the upper triangle in the order NN, NE, ND, EE,
+    /// ED, DD; `NaN` when unknown.
+    pub cov_pos_n_m2: [f64; 6],
+    /// Velocity error covariance, NED (m^2/s^2), upper triangle as `cov_pos_n_m2`.
+    pub cov_vel_n_m2ps2: [f64; 6],
+    /// Attitude error (`phi_n`) covariance about N, E, D (rad^2), upper triangle as
+    /// `cov_pos_n_m2`.
+    pub cov_att_n_rad2: [f64; 6],
 }
 
 /// Bits of [`NavStatus::health`].
@@ -221,7 +261,7 @@ pub struct LatencyPercentiles {
 /// Daemon health, once per second (service `navd/status`).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("navd::NavStatus_v2")]
+#[type_name("navd::NavStatus_v3")]
 pub struct NavStatus {
     /// [`STATUS_LAYOUT_VERSION`].
     pub layout_version: u32,
@@ -298,4 +338,13 @@ pub struct NavStatus {
     /// overflowed while the driver sent a burst. A sequence that restarts (a driver restarted)
     /// counts nothing.
     pub imu_lost_samples: u64,
+    /// The noise the filter uses, as one-sigma ratios to the configured values: gyro,
+    /// accelerometer, GNSS position, GNSS velocity (1: as configured; `NaN` before the filter
+    /// reported).
+    pub noise_scale: [f64; 4],
+    /// What the alignment waits for: [`crate::filter::status::align_wait`] bits (0 once
+    /// aligned; see `align_wait::describe` for the words).
+    pub align_waiting_for: u32,
+    /// Which groups of the estimate are known: [`solution_valid`] bits.
+    pub align_known: u32,
 }

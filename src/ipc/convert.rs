@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 
 use super::abi::{
     GnssFixMsg, ImuSampleMsg, LAYOUT_VERSION, LatencyPercentiles, NavSolution, NavStatus,
-    STATUS_LAYOUT_VERSION, imu_kind, solution_flags,
+    SOLUTION_LAYOUT_VERSION, STATUS_LAYOUT_VERSION, imu_kind, solution_flags,
 };
 use crate::daemon::clock::ns_to_s;
 use crate::daemon::source::{GpsTime, ImuInput};
@@ -136,13 +136,14 @@ impl GnssFixMsg {
 }
 
 impl NavSolution {
-    /// A solution that says nothing: [`LAYOUT_VERSION`], flags [`solution_flags::INVALID`],
-    /// sequence and times 0, GPS week -1, every float `NaN` except the quaternion (identity),
-    /// `coasting_s` infinity, counts 0. Fill in what is known.
+    /// A solution that says nothing: [`SOLUTION_LAYOUT_VERSION`], flags
+    /// [`solution_flags::INVALID`], `valid` 0, sequence and times 0, GPS week -1, every float
+    /// `NaN` except the quaternion (identity), `coasting_s` infinity, counts 0. Fill in what is
+    /// known.
     pub fn empty() -> Self {
         let nan3 = [f64::NAN; 3];
         Self {
-            layout_version: LAYOUT_VERSION,
+            layout_version: SOLUTION_LAYOUT_VERSION,
             flags: solution_flags::INVALID,
             seq: 0,
             t_imu_ns: 0,
@@ -168,6 +169,11 @@ impl NavSolution {
             coasting_s: f64::INFINITY,
             rejected_measurements: 0,
             rejected_imu_samples: 0,
+            valid: 0,
+            reserved0: 0,
+            cov_pos_n_m2: [f64::NAN; 6],
+            cov_vel_n_m2ps2: [f64::NAN; 6],
+            cov_att_n_rad2: [f64::NAN; 6],
         }
     }
 }
@@ -211,6 +217,9 @@ impl NavStatus {
             arrival_to_publish: LatencyPercentiles::default(),
             imu_silence_s: f64::NAN,
             imu_lost_samples: 0,
+            noise_scale: [f64::NAN; 4],
+            align_waiting_for: 0,
+            align_known: 0,
         }
     }
 }

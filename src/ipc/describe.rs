@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use super::abi::{LatencyPercentiles, health_flags, solution_flags};
+use super::abi::{LatencyPercentiles, health_flags, solution_flags, solution_valid};
 
 /// The names of the [`solution_flags`] bits, in bit order.
 pub const SOLUTION_FLAG_NAMES: [(u32, &str); 7] = [
@@ -14,6 +14,15 @@ pub const SOLUTION_FLAG_NAMES: [(u32, &str); 7] = [
     (solution_flags::STATIONARY, "stationary"),
     (solution_flags::IMU_LOST, "imu_lost"),
     (solution_flags::INVALID, "invalid"),
+];
+
+/// The names of the [`solution_valid`] bits (also those of `NavStatus::align_known`), in bit
+/// order.
+pub const SOLUTION_VALID_NAMES: [(u32, &str); 4] = [
+    (solution_valid::POSITION, "position"),
+    (solution_valid::VELOCITY, "velocity"),
+    (solution_valid::ATTITUDE, "attitude"),
+    (solution_valid::HEADING, "heading"),
 ];
 
 /// The names of the [`health_flags`] bits, in bit order.
@@ -39,6 +48,15 @@ impl FlagWords {
         Self {
             bits,
             names: &SOLUTION_FLAG_NAMES,
+        }
+    }
+
+    /// [`NavSolution::valid`](super::abi::NavSolution::valid) (or
+    /// [`NavStatus::align_known`](super::abi::NavStatus::align_known)) in words.
+    pub fn valid(bits: u32) -> Self {
+        Self {
+            bits,
+            names: &SOLUTION_VALID_NAMES,
         }
     }
 

@@ -19,7 +19,7 @@ pub struct Field {
 pub struct Layout {
     /// The Rust type's name (`NavSolution`).
     pub name: &'static str,
-    /// The iceoryx2 type name (`navd::NavSolution_v1`).
+    /// The iceoryx2 type name (`navd::NavSolution_v2`).
     pub type_name: &'static str,
     pub size: usize,
     pub align: usize,
@@ -61,7 +61,8 @@ pub fn rust_layouts() -> Vec<Layout> {
             t_imu_send_ns, gps_week, phase, gps_tow_s, lat_rad, lon_rad, h_m, v_n_mps, q_b_n,
             euler_rad, w_ib_b_rps, f_b_mps2, bias_acc_mps2, bias_gyro_rps, sigma_pos_n_m,
             sigma_vel_n_mps, sigma_att_n_rad, coasting_s, rejected_measurements,
-            rejected_imu_samples),
+            rejected_imu_samples, valid, reserved0, cov_pos_n_m2, cov_vel_n_m2ps2,
+            cov_att_n_rad2),
         layout!(LatencyPercentiles; count, p50_ns, p90_ns, p99_ns, p999_ns, max_ns),
         layout!(NavStatus; layout_version, health, seq, t_status_ns, uptime_s, imu_rate_hz,
             gnss_rate_hz, solution_rate_hz, phase, states, imu_received, imu_rejected,
@@ -70,6 +71,7 @@ pub fn rust_layouts() -> Vec<Layout> {
             solutions_published, solutions_failed, gnss_received, gnss_invalid,
             updates_accepted, updates_rejected, measurements_too_old, reacquisitions,
             gnss_pos_mean_nis, gnss_vel_mean_nis, observability, mech_latency,
-            arrival_to_publish, imu_silence_s, imu_lost_samples),
+            arrival_to_publish, imu_silence_s, imu_lost_samples, noise_scale,
+            align_waiting_for, align_known),
     ]
 }

@@ -25,7 +25,7 @@ pub fn solution(seq: u64) -> NavSolution {
     let f = |i: u32| (i as f64 + 1.0) * 1.000_001 + k / 7.0;
     let a3 = |i: u32| [f(i), -f(i + 1), f(i + 2) * 1e-7];
     NavSolution {
-        layout_version: navd::ipc::abi::LAYOUT_VERSION,
+        layout_version: navd::ipc::abi::SOLUTION_LAYOUT_VERSION,
         flags: solution_flags::ALIGNED | solution_flags::GNSS_AIDED,
         seq,
         t_imu_ns: 1_000_000_000 + seq as i64 * 5_000_000,
@@ -59,6 +59,18 @@ pub fn solution(seq: u64) -> NavSolution {
         },
         rejected_measurements: 1_000 + seq,
         rejected_imu_samples: u64::MAX - seq,
+        valid: navd::ipc::abi::solution_valid::ALL ^ (seq as u32 & 0b1000),
+        reserved0: 0,
+        cov_pos_n_m2: [f(100), -f(101), f(102), f(103), -0.0, f(105)],
+        cov_vel_n_m2ps2: [f(110), f64::NAN, f(112), f(113), f(114), f(115) * 1e-9],
+        cov_att_n_rad2: [
+            f(120) * 1e-12,
+            f(121),
+            f(122),
+            f64::INFINITY,
+            f(124),
+            f(125),
+        ],
     }
 }
 
@@ -113,5 +125,8 @@ pub fn status(seq: u64) -> NavStatus {
         arrival_to_publish: lat(200),
         imu_silence_s: 0.004_5 + k,
         imu_lost_samples: 50 + seq,
+        noise_scale: [1.0, 1.5 + k, f64::NAN, 0.75],
+        align_waiting_for: 0b1_0001,
+        align_known: 0b0111,
     }
 }

@@ -140,7 +140,22 @@ def main():
             "1.5", "1.5", "2.0", "0.05", "0.05", "0.1", "1e-3", "1e-3", "5e-3", "0.0", "0", "0"]
     row2 = list(row1)
     row2[0], row2[8], row2[43] = "2", "NaN", "inf"
-    put("solution_csv", "rows", ",".join(cols) + "\n" + ",".join(row1) + "\n" + ",".join(row2) + "\n")
+    # Version 1 of the file (46 columns), still read.
+    put("solution_csv", "rows-v1", ",".join(cols) + "\n" + ",".join(row1) + "\n" + ",".join(row2) + "\n")
+    # Version 2: the validity word and the covariance upper triangles (nn, ne, nd, ee, ed, dd).
+    cols2 = cols + ["valid"] + [f"cov_{b}_{ij}_{u}" for b, u in (("pos", "m2"), ("vel", "m2ps2"), ("att", "rad2"))
+                                for ij in ("nn", "ne", "nd", "ee", "ed", "dd")]
+    cov = ["2.25", "0.01", "0", "2.25", "0", "4", "0.0025", "0", "0", "0.0025", "0", "0.01",
+           "1e-6", "0", "0", "1e-6", "0", "2.5e-5"]
+    row1 = row1 + ["15"] + cov
+    # Aligning: the fix's position, roll and pitch; no heading (NaN), covariances diagonal.
+    row2 = list(row1)
+    row2[0], row2[1], row2[2], row2[8], row2[43] = "2", "65", "0", "NaN", "inf"
+    for k in (15, 16, 17, 18, 21, 42):
+        row2[k] = "NaN"
+    row2[46] = "5"
+    row2[47 + 12:] = ["1e-6", "0", "NaN", "1e-6", "NaN", "NaN"]
+    put("solution_csv", "rows", ",".join(cols2) + "\n" + ",".join(row1) + "\n" + ",".join(row2) + "\n")
     ipc = ["1", "5", "1", "5000000", "5000100", "5000900", "0", "2300", "3"] + row1[8:]
     put("solution_csv", "ipc-row", ",".join(ipc) + "\n")
 

@@ -18,9 +18,10 @@ As a module::
     if s is not None:
         print(s.seq, math.degrees(s.lat_rad), s.h_m)
 
-The ctypes structures below mirror ``src/ipc/abi.rs`` field by field (``#[repr(C)]``, layout
-version 1). iceoryx2 matches a service on the payload's type name, size and alignment, so the
-type names are navd's (``navd::NavSolution_v1``, ...). The service settings (buffer sizes,
+The ctypes structures below mirror ``src/ipc/abi.rs`` field by field (``#[repr(C)]``; layout
+version 1 for the IMU and GNSS messages, 2 for the solution, 3 for the status). iceoryx2
+matches a service on the payload's type name, size and alignment, so the type names are navd's
+(``navd::NavSolution_v2``, ...). The service settings (buffer sizes,
 history, port counts, overflow) are those of ``IpcSettings`` in ``src/ipc/settings.rs``: a
 process that asks for other values cannot open a service navd created (or makes navd fail to
 open one it created).
@@ -36,8 +37,10 @@ import sys
 import time
 
 LAYOUT_VERSION = 1
-# NavStatus has a version of its own (2: imu_lost_samples appended).
-STATUS_LAYOUT_VERSION = 2
+# NavSolution has a version of its own (2: valid and the covariance blocks appended).
+SOLUTION_LAYOUT_VERSION = 2
+# NavStatus too (2: imu_lost_samples appended; 3: noise_scale, align_waiting_for, align_known).
+STATUS_LAYOUT_VERSION = 3
 DEFAULT_PREFIX = "navd"
 # Borrowed samples per subscriber (Rust: SUBSCRIBER_MAX_BORROWED).
 SUBSCRIBER_MAX_BORROWED = 2
@@ -110,7 +113,7 @@ class GnssFixMsg(_Message):
 class NavSolution(_Message):
     """The navigation solution of one IMU epoch (``<prefix>/solution``)."""
 
-    _type_name = "navd::NavSolution_v1"
+    _type_name = "navd::NavSolution_v2"
     _fields_ = [
         ("layout_version", u32),
         ("flags", u32),
@@ -138,6 +141,13 @@ class NavSolution(_Message):
         ("coasting_s", f64),
         ("rejected_measurements", u64),
         ("rejected_imu_samples", u64),
+        # SOLUTION_VALID bits: which groups hold real values (NaN where not).
+        ("valid", u32),
+        ("reserved0", u32),
+        # Covariance upper triangles NN, NE, ND, EE, ED, DD (NED; NaN unknown).
+        ("cov_pos_n_m2", f64x(6)),
+        ("cov_vel_n_m2ps2", f64x(6)),
+        ("cov_att_n_rad2", f64x(6)),
     ]
 
 
@@ -158,7 +168,7 @@ class LatencyPercentiles(_Message):
 class NavStatus(_Message):
     """Daemon health, once per second (``<prefix>/status``)."""
 
-    _type_name = "navd::NavStatus_v2"
+    _type_name = "navd::NavStatus_v3"
     _fields_ = [
         ("layout_version", u32),
         ("health", u32),
@@ -194,6 +204,11 @@ class NavStatus(_Message):
         ("arrival_to_publish", LatencyPercentiles),
         ("imu_silence_s", f64),
         ("imu_lost_samples", u64),
+        # Noise in use / configured: gyro, accel, GNSS position, GNSS velocity.
+        ("noise_scale", f64x(4)),
+        # ALIGN_WAIT bits (0: aligned) and SOLUTION_VALID bits.
+        ("align_waiting_for", u32),
+        ("align_known", u32),
     ]
 
 
@@ -204,9 +219,14 @@ SOLUTION_FLAGS = ["aligning", "aligned", "gnss_aided", "coasting", "stationary",
                   "invalid"]
 HEALTH_FLAGS = ["imu_ok", "gnss_ok", "aligned", "imu_lost", "degraded"]
 PHASES = ["levelling", "awaiting_heading", "resetting", "running"]
+# Bits of NavSolution.valid and NavStatus.align_known.
+SOLUTION_VALID = ["position", "velocity", "attitude", "heading"]
+# Bits of NavStatus.align_waiting_for (Rust: filter::status::align_wait).
+ALIGN_WAIT = ["gnss_fix", "rest_or_motion", "level_time", "course_speed", "heading",
+              "reset_applied"]
 
 # The solution CSV of navd (src/formats/solution.rs, SOLUTION_COLUMNS): every field but
-# layout_version, arrays flattened.
+# layout_version and the padding, arrays flattened.
 SOLUTION_COLUMNS = [
     "seq", "flags", "phase", "t_imu_ns", "t_arrival_ns", "t_publish_ns", "t_imu_send_ns",
     "gps_week", "gps_tow_s", "lat_rad", "lon_rad", "h_m", "vn_mps", "ve_mps", "vd_mps",
@@ -215,7 +235,12 @@ SOLUTION_COLUMNS = [
     "bias_acc_z_mps2", "bias_gyro_x_rps", "bias_gyro_y_rps", "bias_gyro_z_rps",
     "sigma_pn_m", "sigma_pe_m", "sigma_pd_m", "sigma_vn_mps", "sigma_ve_mps",
     "sigma_vd_mps", "sigma_att_n_rad", "sigma_att_e_rad", "sigma_att_d_rad", "coasting_s",
-    "rejected_measurements", "rejected_imu_samples",
+    "rejected_measurements", "rejected_imu_samples", "valid",
+    "cov_pos_nn_m2", "cov_pos_ne_m2", "cov_pos_nd_m2", "cov_pos_ee_m2", "cov_pos_ed_m2",
+    "cov_pos_dd_m2", "cov_vel_nn_m2ps2", "cov_vel_ne_m2ps2", "cov_vel_nd_m2ps2",
+    "cov_vel_ee_m2ps2", "cov_vel_ed_m2ps2", "cov_vel_dd_m2ps2", "cov_att_nn_rad2",
+    "cov_att_ne_rad2", "cov_att_nd_rad2", "cov_att_ee_rad2", "cov_att_ed_rad2",
+    "cov_att_dd_rad2",
 ]
 
 # The NavSolution fields in CSV order (arrays expand to their elements).
@@ -224,7 +249,7 @@ _CSV_FIELDS = [
     "gps_week", "gps_tow_s", "lat_rad", "lon_rad", "h_m", "v_n_mps", "q_b_n", "euler_rad",
     "w_ib_b_rps", "f_b_mps2", "bias_acc_mps2", "bias_gyro_rps", "sigma_pos_n_m",
     "sigma_vel_n_mps", "sigma_att_n_rad", "coasting_s", "rejected_measurements",
-    "rejected_imu_samples",
+    "rejected_imu_samples", "valid", "cov_pos_n_m2", "cov_vel_n_m2ps2", "cov_att_n_rad2",
 ]
 
 
@@ -429,20 +454,24 @@ def solution_line(s):
     """A compact human-readable line."""
     d = math.degrees
     return ("#%d t %.6f s lat %.8f lon %.8f deg h %.3f m v_n %.3f %.3f %.3f m/s "
-            "rpy %.3f %.3f %.3f deg sigma pos %.2f %.2f %.2f m %s %s" % (
+            "rpy %.3f %.3f %.3f deg sigma pos %.2f %.2f %.2f m %s %s valid %s" % (
                 s.seq, s.t_imu_ns * 1e-9, d(s.lat_rad), d(s.lon_rad), s.h_m, *s.v_n_mps,
                 *(d(x) for x in s.euler_rad), *s.sigma_pos_n_m,
-                flag_words(s.flags, SOLUTION_FLAGS), phase_name(s.phase)))
+                flag_words(s.flags, SOLUTION_FLAGS), phase_name(s.phase),
+                flag_words(s.valid, SOLUTION_VALID)))
 
 
 def status_line(s):
     """A compact human-readable status line."""
     return ("status #%d up %.1f s health %s %s rates imu %.1f gnss %.2f solution %.1f Hz "
-            "queue full %d lost %d solutions %d failed %d arrival->publish p99 %.1f us" % (
+            "queue full %d lost %d solutions %d failed %d arrival->publish p99 %.1f us "
+            "waiting for %s known %s noise %.2f %.2f %.2f %.2f" % (
                 s.seq, s.uptime_s, flag_words(s.health, HEALTH_FLAGS), phase_name(s.phase),
                 s.imu_rate_hz, s.gnss_rate_hz, s.solution_rate_hz, s.imu_queue_full,
                 s.imu_lost_samples,
-                s.solutions_published, s.solutions_failed, s.arrival_to_publish.p99_ns * 1e-3))
+                s.solutions_published, s.solutions_failed, s.arrival_to_publish.p99_ns * 1e-3,
+                flag_words(s.align_waiting_for, ALIGN_WAIT),
+                flag_words(s.align_known, SOLUTION_VALID), *s.noise_scale))
 
 
 def main(argv=None):

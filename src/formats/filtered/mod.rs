@@ -625,7 +625,10 @@ mod tests {
         assert_eq!(FILTERED_COLUMNS[col::ALIGN_WAIT], "align_waiting_for");
         assert_eq!(FILTERED_COLUMNS[col::ALIGN_KNOWN], "align_known");
         assert_eq!(FILTERED_COLUMNS_V1[FILTERED_NCOLS_V1 - 1], "rejected");
-        assert_eq!(FILTERED_COLUMNS_V1[..col::NOISE], FILTERED_COLUMNS[..col::NOISE]);
+        assert_eq!(
+            FILTERED_COLUMNS_V1[..col::NOISE],
+            FILTERED_COLUMNS[..col::NOISE]
+        );
         assert_eq!(FILTERED_COLUMNS[col::OBS], "obs_pos_n");
         for (i, name) in FILTERED_COLUMNS.iter().enumerate() {
             if name.starts_with("obs_") {

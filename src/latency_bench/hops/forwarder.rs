@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::{SLICE, mark_ready};
 use crate::daemon::clock::monotonic_ns;
 use crate::daemon::latency::percentiles;
-use crate::ipc::abi::{ImuSampleMsg, LAYOUT_VERSION, LatencyPercentiles, NavSolution};
+use crate::ipc::abi::{ImuSampleMsg, LatencyPercentiles, NavSolution, SOLUTION_LAYOUT_VERSION};
 use crate::ipc::{ImuSubscriber, IpcSettings, NavdNode, SolutionPublisher};
 use crate::latency_bench::record::new_histogram;
 use crate::latency_bench::{BenchError, HopWait};
@@ -26,7 +26,7 @@ use crate::latency_bench::{BenchError, HopWait};
 /// (`t_publish_ns` is stamped by the send).
 pub fn forwarded(msg: &ImuSampleMsg, t_arrival_ns: i64) -> NavSolution {
     NavSolution {
-        layout_version: LAYOUT_VERSION,
+        layout_version: SOLUTION_LAYOUT_VERSION,
         flags: 0,
         seq: msg.seq,
         t_imu_ns: msg.t_meas_ns,
@@ -52,6 +52,11 @@ pub fn forwarded(msg: &ImuSampleMsg, t_arrival_ns: i64) -> NavSolution {
         coasting_s: 0.0,
         rejected_measurements: 0,
         rejected_imu_samples: 0,
+        valid: 0,
+        reserved0: 0,
+        cov_pos_n_m2: [0.0; 6],
+        cov_vel_n_m2ps2: [0.0; 6],
+        cov_att_n_rad2: [0.0; 6],
     }
 }
 
@@ -102,6 +107,7 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ipc::abi::LAYOUT_VERSION;
 
     #[test]
     fn the_forwarded_solution_carries_the_sample_identity_and_nothing_else() {
@@ -120,7 +126,7 @@ mod tests {
         let s = forwarded(&msg, 2_000);
         assert_eq!((s.seq, s.t_imu_ns, s.t_imu_send_ns), (41, 1_000, 1_234));
         assert_eq!(s.t_arrival_ns, 2_000);
-        assert_eq!(s.layout_version, LAYOUT_VERSION);
+        assert_eq!(s.layout_version, SOLUTION_LAYOUT_VERSION);
         assert_eq!(s.f_b_mps2, [0.0; 3]);
         assert_eq!(s.gps_week, 0);
     }
