@@ -111,7 +111,7 @@ fn bad_rows_are_named_by_file_and_line() {
     let cut = f.rsplit_once(',').unwrap().0;
     let err = run(&good, cut, &EvalOptions::default()).unwrap_err();
     assert!(
-        err.contains("nav.csv:3: expected 78 columns, found 77"),
+        err.contains("nav.csv:3: expected 84 columns, found 83"),
         "{err}"
     );
     // An unknown header.

@@ -239,12 +239,23 @@ fn check_published(rec: &EpochRecord, view: &FilterView) -> Result<(), TestCaseE
     };
     let s = solution(rec, view, &meta, 0);
     prop_assert!(rec.raw.dt > 0.0 && rec.raw.dt.is_finite(), "{:?}", rec.raw);
-    if rec.nav_valid {
-        prop_assert!(finite(&[s.lat_rad, s.lon_rad, s.h_m]), "{s:?}");
-        prop_assert!(
-            finite(&s.v_n_mps) && finite(&s.q_b_n) && finite(&s.euler_rad),
-            "{s:?}"
-        );
+    // Every group `valid` names is finite (all of them once running); the others are NaN.
+    use navd::ipc::abi::solution_valid as v;
+    let groups: [(u32, Vec<f64>); 4] = [
+        (v::POSITION, vec![s.lat_rad, s.lon_rad, s.h_m]),
+        (v::VELOCITY, s.v_n_mps.to_vec()),
+        (v::ATTITUDE, s.euler_rad[..2].to_vec()),
+        (v::HEADING, [&s.q_b_n[..], &s.euler_rad[2..]].concat()),
+    ];
+    for (bit, xs) in &groups {
+        if s.valid & bit != 0 {
+            prop_assert!(finite(xs), "{s:?}");
+        } else {
+            prop_assert!(xs.iter().all(|x| x.is_nan()), "{s:?}");
+        }
+    }
+    if rec.nav_valid && view.phase == PhaseKind::Running {
+        prop_assert_eq!(s.valid, v::ALL);
     }
     prop_assert!(finite(&s.w_ib_b_rps) && finite(&s.f_b_mps2), "{s:?}");
     prop_assert!(
@@ -371,7 +382,8 @@ fn run(
     }
     nav.finish();
     nav.drain_epochs_into(&mut epochs);
-    for e in &epochs {
+    // Epochs before the nominal has a state (levelling) carry only what the alignment knows.
+    for e in epochs.iter().filter(|e| e.nav_valid) {
         check_epoch(e)?;
     }
     Ok((epochs, nav, builder))
