@@ -261,8 +261,11 @@ impl IncrementBuilder {
                 // of data, so its length is the stream's period (the time in between is not
                 // integrated; at rest that costs nothing, where twice the length would
                 // integrate gravity over data that is not there).
+                // An interval under 1.5 periods has no room for the rejected sample's data
+                // (it was an extra, garbage sample): it is taken as it is.
                 let own = if std::mem::take(&mut self.start_unknown) {
-                    self.typical_dt.map_or(dt, |p| dt.min(p))
+                    self.typical_dt
+                        .map_or(dt, |p| if dt < 1.5 * p { dt } else { dt.min(p) })
                 } else {
                     self.typical_dt = Some(self.typical_dt.map_or(dt, |p| p + 0.05 * (dt - p)));
                     dt
