@@ -35,6 +35,11 @@ use crate::gnss::GnssFix;
 use crate::measurements::Aid;
 use crate::mech::{NavError, NavState};
 
+/// Largest initial position sigma (m).
+const MAX_PRIOR_POS_M: f64 = 1e5;
+/// Largest initial velocity sigma (m/s).
+const MAX_PRIOR_VEL_MPS: f64 = 1e3;
+
 /// Time between the two fixes of a moving start (s).
 const MOVING_START_SPAN_S: f64 = 1.0;
 
@@ -127,10 +132,13 @@ impl<const N: usize> Aiding<N> {
                 p[(BG + k, BG + k)] = var[k];
             }
         }
+        // A receiver may report any sigma: beyond these the prior says nothing more, and its
+        // square must stay finite.
+        let cap = |s: f64, max: f64| if s.is_finite() { s.min(max) } else { max };
         for k in 0..3 {
-            p[(POS + k, POS + k)] = pos[k] * pos[k];
-            p[(VEL + k, VEL + k)] = vel[k] * vel[k];
-            p[(ATT + k, ATT + k)] = att[k] * att[k];
+            p[(POS + k, POS + k)] = cap(pos[k], MAX_PRIOR_POS_M).powi(2);
+            p[(VEL + k, VEL + k)] = cap(vel[k], MAX_PRIOR_VEL_MPS).powi(2);
+            p[(ATT + k, ATT + k)] = cap(att[k], std::f64::consts::PI).powi(2);
         }
         p
     }

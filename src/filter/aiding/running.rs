@@ -14,6 +14,12 @@ use crate::gnss::GnssFix;
 use crate::measurements::stationary::window_stats;
 use crate::measurements::{Aid, Prior, altitude, gnss, heading, nhc, zero_motion};
 
+/// Largest GNSS jump the covariance is inflated for (m).
+const MAX_JUMP_M: f64 = 1e6;
+
+/// Largest velocity residual a forced ZUPT inflates the covariance for (m/s).
+const MAX_ZUPT_RESIDUAL_MPS: f64 = 1e3;
+
 /// Time after which ZUPTs refused at rest are forced through (s).
 const ZUPT_RECOVER_S: f64 = 1.0;
 
@@ -167,7 +173,8 @@ impl<const N: usize> Aiding<N> {
                 if rec.raw.t - kf.zupt_first_reject >= ZUPT_RECOVER_S {
                     let r = kf.residual_of(&inn);
                     for k in 0..3 {
-                        kf.p[(VEL + k, VEL + k)] += r[k] * r[k];
+                        let v = r[k].clamp(-MAX_ZUPT_RESIDUAL_MPS, MAX_ZUPT_RESIDUAL_MPS);
+                        kf.p[(VEL + k, VEL + k)] += v * v;
                     }
                     out = kf.fuse(&inn, f64::INFINITY);
                     self.stats.reacquisitions += 1;
@@ -322,7 +329,10 @@ impl<const N: usize> Aiding<N> {
         inn: &crate::filter::update::Innovation<3, N>,
         t: f64,
     ) {
-        let r = kf.residual_of(inn);
+        // A jump beyond `MAX_JUMP_M` is no position to follow (and its square must stay finite).
+        let r = kf
+            .residual_of(inn)
+            .map(|x| x.clamp(-MAX_JUMP_M, MAX_JUMP_M));
         let coast = (t - kf.last_gnss_accept).clamp(1.0, 1e6);
         let mut add = SMatrix::<f64, N, N>::zeros();
         for k in 0..3 {
