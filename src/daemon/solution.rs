@@ -3,9 +3,11 @@
 //!
 //! The same function serves the daemon's mechanization thread and `navd-replay --out-format
 //! solution`, so that the two give identical numbers for the state (position, velocity,
-//! attitude, rates, specific force, sensor estimates). The sigmas and status come from the
-//! filter epoch most recently handed to the mechanization thread, which in the daemon depends
-//! on thread timing (the filter runs `horizon_s` behind).
+//! attitude, rates, specific force, sensor estimates) once the nominal navigator has one. The
+//! sigmas and status, and before the start the aligning estimate (the fix's position, the
+//! velocity, the levelled roll and pitch), come from the filter epoch most recently handed to
+//! the mechanization thread, which in the daemon depends on thread timing (the filter runs
+//! `horizon_s` behind).
 
 use crate::attitude::Euler;
 use crate::filter::aiding::{
