@@ -14,22 +14,13 @@ fn nhc(on: bool) -> impl FnOnce(&mut navd::filter::config::AidingConfig, &navd::
     move |c, _| c.nhc.enabled = on
 }
 
-/// Epochs after alignment: the filter running and 60 s of driving (the horizontal
-/// accelerometer biases and the heading become observable with the first manoeuvres).
-fn aligned(run: &Run) -> impl Iterator<Item = &Paired> {
-    let t0 = run.t_move + 60.0;
-    run.epochs
-        .iter()
-        .filter(move |p| p.running() && p.est.t >= t0)
-}
-
 fn report(name: &str, run: &Run) -> (f64, f64, f64) {
-    let h = rms(aligned(run).map(|p| p.error().dr_n.xy().norm()));
-    let rp = rms(aligned(run).flat_map(|p| {
+    let h = rms(run.aligned().map(|p| p.error().dr_n.xy().norm()));
+    let rp = rms(run.aligned().flat_map(|p| {
         let e = p.euler_error_deg();
         [e[0], e[1]]
     }));
-    let y = rms(aligned(run).map(|p| p.euler_error_deg()[2]));
+    let y = rms(run.aligned().map(|p| p.euler_error_deg()[2]));
     eprintln!("{name}: horizontal RMS {h:.3} m, roll/pitch RMS {rp:.4} deg, yaw RMS {y:.4} deg");
     (h, rp, y)
 }
@@ -75,7 +66,7 @@ fn bias_estimates_stay_within_their_three_sigma_bounds() {
     for k in SEEDS {
         let run = run_scenario(DRIVE, 15, seeded(k), nhc(true));
         let (mut nk, mut ik) = (0usize, 0usize);
-        for p in aligned(&run) {
+        for p in run.aligned() {
             let est = p.est.sensors;
             for a in 0..3 {
                 let ea = (est.b_a[a] - p.bias.accel[a]).abs();

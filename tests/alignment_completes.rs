@@ -14,20 +14,9 @@ fn positions_only(f: &mut navd::gnss::GnssFix) -> bool {
     true
 }
 
-fn first_running(run: &Run) -> f64 {
-    run.epochs
-        .iter()
-        .find(|p| p.running())
-        .map_or(f64::INFINITY, |p| p.est.t)
-}
-
 fn check(name: &str, run: &Run) {
-    let t_run = first_running(run);
-    let late = || {
-        run.epochs
-            .iter()
-            .filter(|p| p.running() && p.est.t >= run.t_move + 60.0)
-    };
+    let t_run = run.first_running();
+    let late = || run.aligned();
     let h = rms(late().map(|p| p.error().dr_n.xy().norm()));
     let y = rms(late().map(|p| p.euler_error_deg()[2]));
     eprintln!(

@@ -43,11 +43,7 @@ fn hand_tuned(path: &'static str) -> impl FnOnce(&mut AidingConfig, &navd::mech:
 /// Horizontal RMS (m) and yaw RMS (deg) from 60 s after starting to move, and the pooled NEES
 /// of the 9 navigation errors.
 fn figures(name: &str, run: &Run) -> (f64, f64, f64) {
-    let late = || {
-        run.epochs
-            .iter()
-            .filter(|p| p.running() && p.est.t >= run.t_move + 60.0)
-    };
+    let late = || run.aligned();
     let h = rms(late().map(|p| p.error().dr_n.xy().norm()));
     let y = rms(late().map(|p| p.euler_error_deg()[2]));
     let nees = late().map(|p| p.nees9()).sum::<f64>() / late().count() as f64;
@@ -96,11 +92,7 @@ fn the_vibrating_car_aligns_with_positions_only_and_zupt_off() {
             },
             &pos_only,
         );
-        let t_run = run
-            .epochs
-            .iter()
-            .find(|p| p.running())
-            .map_or(f64::INFINITY, |p| p.est.t);
+        let t_run = run.first_running();
         eprintln!(
             "positions only, ZUPT {zupt}: running {:.1} s after starting to move",
             t_run - run.t_move

@@ -79,6 +79,25 @@ pub struct Run {
     pub t_move: f64,
 }
 
+impl Run {
+    /// Epochs after alignment: the filter running and 60 s of driving (the horizontal
+    /// accelerometer biases and the heading become observable with the first manoeuvres).
+    pub fn aligned(&self) -> impl Iterator<Item = &Paired> {
+        let t0 = self.t_move + 60.0;
+        self.epochs
+            .iter()
+            .filter(move |p| p.running() && p.est.t >= t0)
+    }
+
+    /// Time of the first running epoch (infinite if the filter never ran).
+    pub fn first_running(&self) -> f64 {
+        self.epochs
+            .iter()
+            .find(|p| p.running())
+            .map_or(f64::INFINITY, |p| p.est.t)
+    }
+}
+
 /// The scenario at `path` (relative to the crate root) through the filter with `states`
 /// error states, configured from the scenario's IMU and GNSS and then by `configure`.
 pub fn run_scenario(

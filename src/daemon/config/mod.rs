@@ -267,15 +267,20 @@ fn wait_mode(t: &ThreadSettings) -> WaitMode {
     }
 }
 
+/// The text of the configuration file at `path` and its name for errors.
+pub fn read_config_text(path: &Path) -> Result<(String, String), ConfigFileError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    Ok((text, file))
+}
+
 impl DaemonConfig {
     /// Reads and checks the file at `path`.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigFileError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let (text, file) = read_config_text(path.as_ref())?;
         Self::parse(&text, &file)
     }
 

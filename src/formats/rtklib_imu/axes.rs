@@ -197,12 +197,7 @@ pub struct AxesSection {
 impl ConvertConfig {
     /// Reads the file at `path` and returns its rotation.
     pub fn load_axes(path: impl AsRef<Path>) -> Result<SensorAxes, ConfigFileError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let (text, file) = crate::daemon::config::read_config_text(path.as_ref())?;
         Self::parse_axes(&text, &file)
     }
 
