@@ -569,18 +569,6 @@ impl<const N: usize> Aiding<N> {
     /// What the alignment waits for and what is known (every phase).
     pub(super) fn align_status(&self) -> AlignStatus {
         use super::{align_wait as w, known as k};
-        let fix = self.last_fix.is_some() || self.cfg.align.given.is_some();
-        let fix_bits = if self.last_fix.is_some() {
-            k::POSITION
-                | if self.history.motion(MOVING_START_SPAN_S).is_some() {
-                    k::VELOCITY
-                } else {
-                    0
-                }
-        } else {
-            0
-        };
-        let no_fix = if fix { 0 } else { w::GNSS_FIX };
         match &self.phase {
             Phase::Running(_) => AlignStatus {
                 waiting_for: 0,
@@ -604,6 +592,18 @@ impl<const N: usize> Aiding<N> {
                 }
             }
             Phase::Levelling(lv) => {
+                let fix = self.last_fix.is_some() || self.cfg.align.given.is_some();
+                let fix_bits = if self.last_fix.is_some() {
+                    k::POSITION
+                        | if self.history.motion(MOVING_START_SPAN_S).is_some() {
+                            k::VELOCITY
+                        } else {
+                            0
+                        }
+                } else {
+                    0
+                };
+                let no_fix = if fix { 0 } else { w::GNSS_FIX };
                 let levelled = lv.time >= self.cfg.align.level_time_s;
                 let mut waiting = no_fix | w::HEADING;
                 if !levelled {

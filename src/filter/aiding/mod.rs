@@ -425,10 +425,10 @@ impl<const N: usize> Aiding<N> {
     }
 
     fn emit_epoch(&mut self, rec: &EpochRecord) {
-        let status = self.status(rec.raw.t);
         if self.epochs.is_none() {
             return;
         }
+        let status = self.status(rec.raw.t);
         let epoch = match &self.phase {
             Phase::Running(kf) => kf.epoch(rec, status),
             _ => FilteredEpoch {
