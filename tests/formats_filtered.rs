@@ -191,7 +191,6 @@ fn epoch(p_nav: SMatrix<f64, 9, 9>) -> FilteredEpoch {
             coasting_s: 0.75,
             stationary: false,
             rejected_total: 3,
-
             align: AlignStatus {
                 waiting_for: 0,
                 known: known::ALL,

@@ -59,7 +59,6 @@ pub fn epoch(state: NavState, p_nav: SMatrix<f64, 9, 9>) -> FilteredEpoch {
             coasting_s: 0.0,
             stationary: false,
             rejected_total: 0,
-
             align: AlignStatus {
                 waiting_for: 0,
                 known: known::ALL,
