@@ -339,6 +339,15 @@ mod property_tests {
     }
 
     proptest! {
+        // Failures are kept beside this file (src/filter/aiding/noise.proptest-regressions), not
+        // in a folder at the repository's top.
+        #![proptest_config(ProptestConfig {
+            failure_persistence: Some(Box::new(
+                proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"),
+            )),
+            ..ProptestConfig::default()
+        })]
+
         /// Whatever the innovations, the factor on the noise is finite and in [1, cap]: the
         /// adaptation never drives a variance to zero, negative or non-finite.
         #[test]
