@@ -27,6 +27,10 @@ const CAP: usize = 48;
 const COURSE_SIGMA_GOAL: f64 = 0.03;
 /// Longest position difference, in spans.
 const MAX_SPAN_FACTOR: f64 = 4.0;
+/// Fastest velocity believed (m/s): 1000 knots, the export-control limit above which civil
+/// GNSS receivers give no solution. A faster one, measured or from two positions, comes
+/// from a bad fix (a jump, a fix on the wrong side of the Earth) and starts nothing.
+pub(super) const MAX_GNSS_SPEED_MPS: f64 = 1000.0 * 1852.0 / 3600.0;
 
 /// The IMU's motion since the start of the history, at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,28 +178,31 @@ impl FixHistory {
         best
     }
 
-    /// The antenna velocity at fix `k`: its own, or from the positions `span` before it.
+    /// The antenna velocity at fix `k`: its own, or from the positions `span` before it;
+    /// `None` when it is faster than [`MAX_GNSS_SPEED_MPS`].
     fn motion_at(&self, k: usize, span: f64) -> Option<Motion> {
         let b = &self.fixes[k].0;
-        if let Some(v) = b.vel {
-            return Some(Motion {
+        let m = if let Some(v) = b.vel {
+            Motion {
                 t: b.t,
                 v_n: v.v_n,
                 sigma_v_n: v.sigma_v_n,
                 measured: true,
-            });
-        }
-        let a = &self.fixes[self.partner(k, span)?].0;
-        let dt = b.t - a.t;
-        let sigma = a
-            .sigma_pos_n
-            .zip_map(&b.sigma_pos_n, |x, y| x.hypot(y) / dt);
-        Some(Motion {
-            t: 0.5 * (a.t + b.t),
-            v_n: displacement(a, b) / dt,
-            sigma_v_n: sigma,
-            measured: false,
-        })
+            }
+        } else {
+            let a = &self.fixes[self.partner(k, span)?].0;
+            let dt = b.t - a.t;
+            let sigma = a
+                .sigma_pos_n
+                .zip_map(&b.sigma_pos_n, |x, y| x.hypot(y) / dt);
+            Motion {
+                t: 0.5 * (a.t + b.t),
+                v_n: displacement(a, b) / dt,
+                sigma_v_n: sigma,
+                measured: false,
+            }
+        };
+        (m.v_n.norm() <= MAX_GNSS_SPEED_MPS).then_some(m)
     }
 
     /// The latest antenna velocity (own, or from positions at least `span` apart).
@@ -312,6 +319,33 @@ mod tests {
         // One fix alone gives no velocity from positions.
         let mut h = FixHistory::new();
         h.push(fix(0.0, 0.0, 0.0, None));
+        assert!(h.motion(1.0).is_none());
+    }
+
+    #[test]
+    fn a_velocity_faster_than_civil_receivers_report_is_not_believed() {
+        // 1000 knots is 514.444 m/s (1 knot = 1852 m / h, exactly).
+        assert!((MAX_GNSS_SPEED_MPS - 514.444).abs() < 1e-3);
+        // A receiver velocity of 600 m/s east: none.
+        let mut h = FixHistory::new();
+        h.push(fix(0.0, 0.0, 0.0, Some(Vector3::new(0.0, 600.0, 0.0))));
+        assert!(h.motion(1.0).is_none());
+        // Positions 1 s apart: 500 m gives a velocity, 20 km (a jump) none; a fix at the
+        // antipode between two good ones neither.
+        for (d, some) in [(500.0, true), (20e3, false)] {
+            let mut h = FixHistory::new();
+            h.push(fix(0.0, 0.0, 0.0, None));
+            h.push(fix(1.0, d, 0.0, None));
+            assert_eq!(h.motion(1.0).is_some(), some, "{d} m");
+        }
+        let mut h = FixHistory::new();
+        h.push(fix(0.0, 0.0, 0.0, None));
+        let mut far = fix(1.0, 0.0, 0.0, None);
+        far.pos.lat = -far.pos.lat;
+        far.pos.lon += std::f64::consts::PI;
+        h.push(far);
+        assert!(h.motion(1.0).is_none());
+        h.push(fix(2.0, 0.0, 0.0, None));
         assert!(h.motion(1.0).is_none());
     }
 
