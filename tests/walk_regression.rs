@@ -244,11 +244,8 @@ fn the_walk_with_a_datasheet_config_matches_the_best_hand_tuning() {
         ours.score,
         best.0
     );
-    // Rejections. The target: no more than 1 % of the RTK-fixed epochs rejected, float
-    // ones down-weighted rather than rejected. Float fixes (claiming 1 cm in this file) are
-    // held to the 1 %. The RTK-fixed ones are not there yet: the filter, running on this
-    // consumer IMU with the datasheet, diverges from them in one tight turn 38 s in and rejects
-    // 4 of 207 (1.9 %) before it re-acquires; they are bounded by 2 % until that is solved.
+    // Rejections: no more than 1 % of the RTK-fixed epochs rejected, float ones (claiming 1 cm
+    // in this file) down-weighted rather than rejected, also within 1 %.
     let rejected = |(a, t): (u64, u64)| (t - a) as f64 / t.max(1) as f64;
     assert!(
         ours.float.1 > 0 && ours.fixed.1 > 0,
@@ -266,7 +263,7 @@ fn the_walk_with_a_datasheet_config_matches_the_best_hand_tuning() {
         ours.float.1
     );
     assert!(
-        rejected(ours.fixed) <= 0.02,
+        rejected(ours.fixed) <= 0.01,
         "RTK fixed {}/{}",
         ours.fixed.0,
         ours.fixed.1

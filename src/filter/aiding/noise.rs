@@ -208,6 +208,13 @@ pub(super) const MAX_Q_FACTOR: f64 = 1e4;
 /// 100 innovations to move by e, 25 s at 4 Hz, long enough for the statistics of a window
 /// (Mehra 1972) and short against the changes of a vehicle's vibration.
 const Q_GAIN: f64 = 0.01;
+/// The first innovations move the integrator faster, with the decreasing gains
+/// `1 / (k + Q_START)` of a stochastic approximation (Robbins and Monro, 1951: the running
+/// mean of the log-ratio) until they fall to [`Q_GAIN`], after `1 / Q_GAIN - Q_START`
+/// innovations (about 11 s of 4 Hz positions and velocities): a vehicle whose noise is ten
+/// times its datasheet's is matched within seconds of the start, not after half a minute of
+/// inconsistent innovations that the robust weighting then cuts.
+const Q_START: f64 = 10.0;
 
 /// Online noise adaptation from the GNSS position innovations (covariance matching: Mehra,
 /// "Approaches to adaptive filtering", IEEE TAC 1972; Mohamed and Schwarz, "Adaptive Kalman
@@ -216,13 +223,15 @@ const Q_GAIN: f64 = 0.01;
 /// larger than the filter predicts, the prediction (the IMU noise driving it) is too small.
 /// Rather than solving for `Q` from the sample covariance (which can go negative and needs a
 /// long window), the factor `q` on the IMU noise variance follows the log-ratio,
-/// `log q += g log(NIS / m)`, clamped to `[1, MAX_Q_FACTOR]`: it settles where the mean
+/// `log q += g (log(NIS / m) - E[log(chi2_m / m)])`, clamped to `[1, MAX_Q_FACTOR]`: it settles where the mean
 /// log-NIS matches that of the chi-square, never below the measured or datasheet noise, and it
 /// is always finite and positive. Only fixes the robust weighting keeps take part (an outlier
 /// says nothing of `Q`), each with its NIS capped at the robust threshold.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(super) struct InnovationScale {
     log_q: f64,
+    /// Innovations taken so far.
+    count: f64,
 }
 
 impl InnovationScale {
@@ -234,7 +243,9 @@ impl InnovationScale {
         // E[log(chi2_m / m)] is below 0 (Jensen): for m = 3 it is -0.3634 (psi(3/2) - log(3/2)),
         // so a consistent filter leaves the integrator where it is.
         let expected = log_chi2_mean_over_m(m);
-        let step = Q_GAIN * ((nis.max(1e-6) / m as f64).ln() - expected);
+        let gain = (1.0 / (self.count + Q_START)).max(Q_GAIN);
+        self.count += 1.0;
+        let step = gain * ((nis.max(1e-6) / m as f64).ln() - expected);
         self.log_q = (self.log_q + step).clamp(0.0, MAX_Q_FACTOR.ln());
     }
 
@@ -296,6 +307,33 @@ mod innovation_tests {
         // Innovations 4x the predicted variance: the factor rises (the integrator has no
         // feedback here, so it runs to its cap: in the filter the growing Q brings NIS back).
         assert!(run(4.0, 200) > 10.0);
+    }
+
+    #[test]
+    fn the_first_innovations_move_the_factor_as_a_running_mean() {
+        // Innovations whose log-ratio is a constant L above a consistent filter's: after k of
+        // them the integrator holds L times the sum of its gains, the harmonic numbers
+        // H(k + 9) - H(9) while the gains 1 / (j + 10) exceed 0.01, then 0.01 each.
+        let l = 0.5;
+        let nis = 3.0 * (log_chi2_mean_over_m(3) + l).exp();
+        let mut a = InnovationScale::default();
+        let mut sum = 0.0;
+        for k in 0..300 {
+            a.update(nis, 3);
+            sum += if k + 10 <= 100 {
+                1.0 / (k + 10) as f64
+            } else {
+                0.01
+            };
+            let want = (l * sum).exp();
+            assert!(
+                (a.factor() / want - 1.0).abs() < 1e-9,
+                "{k}: {} vs {want}",
+                a.factor()
+            );
+        }
+        // Ten innovations (about 1 s of 4 Hz positions and velocities) already raise the
+        // factor by exp(L (H(19) - H(9))) = exp(0.5 * 0.6688): 40 %.
     }
 
     #[test]
