@@ -24,8 +24,8 @@ use std::time::{Duration, Instant};
 use hdrhistogram::Histogram;
 use navd::bridge::wire::Wire;
 use navd::daemon::clock::monotonic_ns;
-use navd::ipc::abi::NavSolution;
-use navd::ipc::{IpcSettings, NavdNode, SolutionPublisher};
+use navd::ipc::abi::{NavSolution, NavStatus};
+use navd::ipc::{IpcSettings, NavdNode, SolutionPublisher, StatusPublisher};
 use zenoh::Wait;
 
 struct Args {
@@ -136,6 +136,7 @@ fn main() {
     let settings = IpcSettings::with_prefix(&prefix);
     let node = NavdNode::new(&settings, "bench-navd").unwrap();
     let publisher = SolutionPublisher::new(&node).unwrap();
+    let status_publisher = StatusPublisher::new(&node).unwrap();
     let mut bridge = std::process::Command::new(env!("CARGO_BIN_EXE_navd-bridge"))
         .arg("--config")
         .arg(&cfg)
@@ -152,32 +153,58 @@ fn main() {
 
     // The remote-style subscribers of the bridge.
     let via_bridge = hist();
-    let received = Arc::new(AtomicU64::new(0));
     let measuring = Arc::new(AtomicBool::new(false));
+    // Per subscriber: solutions and statuses received while measuring, and the sequence
+    // numbers missing between consecutive ones (the bridge forwards every `every`-th `seq`).
+    // Index 3 holds the last `seq` received plus one (0: none yet).
+    let counts: Vec<Arc<[AtomicU64; 4]>> = (0..a.subscribers)
+        .map(|_| Arc::new(std::array::from_fn(|_| AtomicU64::new(0))))
+        .collect();
     let mut sessions = Vec::new();
     let mut subs = Vec::new();
-    for k in 0..a.subscribers {
+    for (k, count) in counts.iter().enumerate() {
         let s = client_session(bridge_port);
-        let (h, n, m) = (via_bridge.clone(), received.clone(), measuring.clone());
+        let (h, c, m) = (via_bridge.clone(), count.clone(), measuring.clone());
+        let every = a.every;
         let sub = s
             .declare_subscriber(format!("{prefix}/solution"))
             .callback(move |sample| {
                 let t = monotonic_ns();
-                if k != 0 || !m.load(Ordering::Relaxed) {
+                if !m.load(Ordering::Relaxed) {
                     return;
                 }
                 if let Some(sol) = NavSolution::from_bytes(&sample.payload().to_bytes()) {
-                    n.fetch_add(1, Ordering::Relaxed);
-                    let _ = h
-                        .lock()
-                        .unwrap()
-                        .record((t - sol.t_publish_ns).max(1) as u64);
+                    c[0].fetch_add(1, Ordering::Relaxed);
+                    let last = c[3].swap(sol.seq + 1, Ordering::Relaxed);
+                    if last > 0 {
+                        let missing = (sol.seq.saturating_sub(last - 1) / every).saturating_sub(1);
+                        c[2].fetch_add(missing, Ordering::Relaxed);
+                    }
+                    if k == 0 {
+                        let _ = h
+                            .lock()
+                            .unwrap()
+                            .record((t - sol.t_publish_ns).max(1) as u64);
+                    }
+                }
+            })
+            .wait()
+            .unwrap();
+        let (c, m) = (count.clone(), measuring.clone());
+        let status_sub = s
+            .declare_subscriber(format!("{prefix}/status"))
+            .callback(move |sample| {
+                if m.load(Ordering::Relaxed)
+                    && sample.payload().len() == std::mem::size_of::<NavStatus>()
+                {
+                    c[1].fetch_add(1, Ordering::Relaxed);
                 }
             })
             .wait()
             .unwrap();
         sessions.push(s);
         subs.push(sub);
+        subs.push(status_sub);
     }
     // The baseline: a bare Zenoh pub -> sub of the same payload.
     let mut pc = zenoh::Config::default();
@@ -225,10 +252,17 @@ fn main() {
     let n = (a.seconds * a.rate_hz) as u64;
     let mut next = Instant::now();
     let mut s = NavSolution::empty();
+    let status_every = a.rate_hz.round().max(1.0) as u64;
+    let mut statuses = 0u64;
     for seq in 0..n {
         s.seq = seq;
         s.t_imu_ns = monotonic_ns();
         publisher.publish_stamped(&s).unwrap();
+        if seq % status_every == status_every / 2 {
+            // navd's status at 1 Hz, half a period off the solutions the bridge forwards.
+            status_publisher.publish(&NavStatus::empty()).unwrap();
+            statuses += 1;
+        }
         if seq % a.every == 5 {
             // Between two bridge outputs: the two paths do not share the instant.
             let mut b = s;
@@ -263,11 +297,18 @@ fn main() {
         wall
     );
     println!(
-        "{} (received {} of {})",
-        line("navd publish -> bridge -> Zenoh subscriber", &vb),
-        received.load(Ordering::Relaxed),
-        n / a.every
+        "{}",
+        line("navd publish -> bridge -> Zenoh subscriber", &vb)
     );
+    for (k, c) in counts.iter().enumerate() {
+        println!(
+            "subscriber {k}: solutions {} of {}, statuses {} of {statuses}, sequence gaps {}",
+            c[0].load(Ordering::Relaxed),
+            n / a.every,
+            c[1].load(Ordering::Relaxed),
+            c[2].load(Ordering::Relaxed)
+        );
+    }
     println!("{}", line("bare Zenoh put -> subscriber (baseline)", &bb));
     println!(
         "bridge adds at p50: {:.1} us; p99 ratio to the baseline: {:.2}",
