@@ -36,6 +36,7 @@ use crate::ipc::abi::{NavSolution, solution_flags};
 
 use super::clock::monotonic_ns;
 use super::latency::Recorder;
+use super::phase::{PhaseClock, PhaseTimer};
 use super::shared::Shared;
 use super::solution::{FilterView, solution};
 use super::wait::{Waiter, Wake};
@@ -81,6 +82,7 @@ pub fn run(
     let mut last_hand_over = monotonic_ns();
     let mut epochs = 0u64;
     let mut lost_log = super::ratelog::LogLimiter::new(3, 1.0);
+    let mut phases = PhaseTimer::new();
     loop {
         let ready = || {
             !shared.imu_queue.is_empty()
@@ -98,21 +100,30 @@ pub fn run(
                 l.wait_for_aiding(s.inc.t, &shared, &waiter, &wake_aiding);
             }
             let t0 = monotonic_ns();
+            // Phase marks (feature `phase-timer`; without it they read no clock).
+            let mut marks = [0i64; 7];
+            marks[0] = t0;
             while let Some(corr) = shared.correction_queue.pop() {
                 nominal.push_correction(corr);
             }
+            marks[1] = PhaseClock::now();
             let rec = nominal.step(&s.inc);
+            marks[2] = PhaseClock::now();
             epochs += 1;
-            if epochs % shared.solution_every.load(Ordering::Relaxed) == 0 {
+            let publishing = epochs % shared.solution_every.load(Ordering::Relaxed) == 0;
+            if publishing {
                 let mut sol = solution(&rec, &view, &s.meta, 0);
                 sol.seq = seq;
                 seq += 1;
                 sol.t_publish_ns = monotonic_ns();
+                marks[3] = sol.t_publish_ns;
                 let sent = sink.publish(&sol);
                 let t1 = monotonic_ns();
+                marks[4] = t1;
                 latency.own.record(t1 - t0);
                 latency.arrival.record(t1 - s.meta.t_arrival_ns);
                 sink.wake();
+                marks[5] = PhaseClock::now();
                 if sent {
                     c.published.add(1);
                 } else {
@@ -145,6 +156,10 @@ pub fn run(
             c.corrections_late.set(ns.late);
             c.corrections_dropped.set(ns.dropped);
             lost_announced = false;
+            if publishing {
+                marks[6] = PhaseClock::now();
+                phases.record(&marks);
+            }
             if t0 - last_hand_over >= 250_000_000 {
                 latency.own.hand_over();
                 latency.arrival.hand_over();
@@ -179,6 +194,7 @@ pub fn run(
             break;
         }
     }
+    phases.log();
     // The aiding thread finishes the records it has, then stops.
     shared.mech_done.store(true, Ordering::Release);
     wake_aiding.wake();

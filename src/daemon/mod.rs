@@ -7,6 +7,7 @@ pub mod ingest;
 pub mod latency;
 pub mod launch;
 pub mod mech;
+pub mod phase;
 pub mod pipeline;
 pub mod ratelog;
 pub mod rt;
