@@ -1,9 +1,14 @@
 //! `navd`: the real-time aided inertial navigation daemon.
 //!
 //! ```text
-//! navd [--config FILE]        run (default config/navd.toml: the built-in simulator)
-//! navd --check-config FILE    validate a configuration and exit (0 valid, 1 not)
+//! navd [--config FILE] [--prefix NAME]      run (default config/navd.toml: the simulator)
+//! navd [--prefix NAME] --check-config FILE  validate a configuration, exit (0 valid, 1 not)
 //! ```
+//!
+//! `--prefix NAME` overrides the configuration's `[ipc] prefix` (the services become
+//! `NAME/imu`, `NAME/gnss`, `NAME/solution`, `NAME/status`), as `--prefix` does for the other
+//! navd programs (`navd-echo`, `navd-imu-publish`, the `navd-latency` helpers); it holds
+//! across SIGHUP reloads.
 //!
 //! Logs go to stderr through `tracing` (journald picks them up under systemd); the level is
 //! `[daemon] log`, overridden by `RUST_LOG`. SIGINT/SIGTERM stop it, SIGHUP re-reads the
@@ -31,6 +36,21 @@ struct Args {
     /// Validate this configuration file (and that the files it names exist), then exit.
     #[arg(long, value_name = "FILE", conflicts_with = "config")]
     check_config: Option<PathBuf>,
+    /// Service-name prefix: overrides `[ipc] prefix` of the configuration (services
+    /// NAME/imu, NAME/gnss, NAME/solution, NAME/status), also after a SIGHUP reload.
+    #[arg(long, value_name = "NAME")]
+    prefix: Option<String>,
+}
+
+/// Reads the configuration at `path`, with `prefix` (from `--prefix`) in place of its
+/// `[ipc] prefix`.
+fn load(path: &PathBuf, prefix: Option<&str>) -> Result<DaemonConfig> {
+    let mut cfg = DaemonConfig::load(path)?;
+    if let Some(p) = prefix {
+        cfg.override_prefix(p)
+            .map_err(|e| anyhow::anyhow!("--prefix {p:?}: {e}"))?;
+    }
+    Ok(cfg)
 }
 
 type FilterHandle = reload::Handle<EnvFilter, tracing_subscriber::Registry>;
@@ -59,8 +79,8 @@ fn init_logging(level: &str) -> Result<FilterHandle> {
     Ok(handle)
 }
 
-fn check_config(path: &PathBuf) -> Result<()> {
-    let cfg = DaemonConfig::load(path)?;
+fn check_config(path: &PathBuf, prefix: Option<&str>) -> Result<()> {
+    let cfg = load(path, prefix)?;
     for (key, p) in cfg.paths() {
         anyhow::ensure!(
             p.exists(),
@@ -81,8 +101,9 @@ fn check_config(path: &PathBuf) -> Result<()> {
 
 fn daemon(args: &Args) -> Result<Exit> {
     let path = &args.config;
+    let prefix = args.prefix.as_deref();
     // Logging is not set up yet: configuration errors go to stderr through anyhow.
-    let cfg = DaemonConfig::load(path)?;
+    let cfg = load(path, prefix)?;
     let handle = init_logging(&cfg.daemon.log)?;
     tracing::info!(config = %path.display(), version = env!("CARGO_PKG_VERSION"), "navd starting");
     for w in cfg.timing_warnings() {
@@ -90,10 +111,10 @@ fn daemon(args: &Args) -> Result<Exit> {
     }
     let mut current = cfg.clone();
     let reload = |pipeline: &navd::daemon::pipeline::Pipeline| {
-        let new = match DaemonConfig::load(path) {
+        let new = match load(path, prefix) {
             Ok(c) => c,
             Err(e) => {
-                tracing::error!("reload: {e}; keeping the running configuration");
+                tracing::error!("reload: {e:#}; keeping the running configuration");
                 return;
             }
         };
@@ -126,7 +147,7 @@ fn daemon(args: &Args) -> Result<Exit> {
 fn main() -> ExitCode {
     let args = Args::parse();
     if let Some(path) = &args.check_config {
-        return match check_config(path) {
+        return match check_config(path, args.prefix.as_deref()) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("navd: {e:#}");

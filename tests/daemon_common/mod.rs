@@ -80,12 +80,18 @@ pub struct Navd {
 impl Navd {
     /// Starts `navd --config <dir>/navd.toml` with `config` written there, `envs` added.
     pub fn start(dir: &Path, config: &str, envs: &[(&str, &str)]) -> Navd {
+        Self::start_with_args(dir, config, &[], envs)
+    }
+
+    /// [`Navd::start`] with `args` after `--config FILE`.
+    pub fn start_with_args(dir: &Path, config: &str, args: &[&str], envs: &[(&str, &str)]) -> Navd {
         let cfg = dir.join("navd.toml");
         std::fs::write(&cfg, config).unwrap();
         let log = dir.join("navd.log");
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_navd"));
         cmd.arg("--config")
             .arg(&cfg)
+            .args(args)
             .current_dir(dir)
             .env_remove("NOTIFY_SOCKET")
             .env_remove("WATCHDOG_USEC")
@@ -129,6 +135,19 @@ impl Navd {
     /// The daemon's log so far.
     pub fn log_text(&self) -> String {
         std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// Waits up to `timeout` for `text` in the log (panics with the log if it never comes).
+    pub fn wait_log(&self, text: &str, timeout: Duration) {
+        let end = Instant::now() + timeout;
+        while !self.log_text().contains(text) {
+            assert!(
+                Instant::now() < end,
+                "no `{text}` in navd's log within {timeout:?}:\n{}",
+                self.log_text()
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
     }
 }
 

@@ -569,6 +569,16 @@ impl DaemonConfig {
         })
     }
 
+    /// Puts `prefix` in place of the file's `[ipc] prefix` (`navd --prefix`), checked as the
+    /// file's would be.
+    pub fn override_prefix(&mut self, prefix: &str) -> Result<(), String> {
+        let mut ipc = self.ipc.clone();
+        ipc.prefix = prefix.to_owned();
+        ipc.validate()?;
+        self.ipc = ipc;
+        Ok(())
+    }
+
     /// The lock-step's correction delay (`filter.apply_delay_s`) when the IMU source is a
     /// recording (no real-time deadline: the mechanization waits for the corrections due),
     /// else `None`.

@@ -1,0 +1,109 @@
+//! The real `navd` from outside: `--prefix` on the command line.
+
+mod daemon_common;
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use daemon_common::{Navd, settings, unique_prefix};
+use navd::ipc::StatusClient;
+use navd::ipc::abi::NavStatus;
+
+const START: Duration = Duration::from_secs(30);
+
+fn repo_file(p: &str) -> String {
+    format!("{}/{p}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The built-in simulator (drive15: 200 Hz IMU, 1 Hz GNSS) in real time, with a generous
+/// silence limit for a loaded machine, on `prefix`, plus `extra`.
+fn sim_config(prefix: &str, extra: &str) -> String {
+    format!("[ipc]\nprefix = \"{prefix}\"\n[daemon]\nimu_silence_periods = 20\n{extra}")
+}
+
+/// Statuses until `stop(status)` holds or `timeout` passes (then panics with the log).
+fn status_until(
+    client: &mut StatusClient,
+    navd: &Navd,
+    timeout: Duration,
+    mut stop: impl FnMut(&NavStatus) -> bool,
+) -> NavStatus {
+    let end = Instant::now() + timeout;
+    loop {
+        if let Some(s) = client.next(Duration::from_millis(50)).unwrap()
+            && stop(&s)
+        {
+            return s;
+        }
+        assert!(
+            Instant::now() < end,
+            "no such status within {timeout:?}:\n{}",
+            navd.log_text()
+        );
+    }
+}
+
+#[test]
+fn check_config_with_prefix_names_the_services_under_it_and_refuses_a_bad_one() {
+    let out = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["--prefix", "cli-x", "--check-config"])
+        .arg(repo_file("config/navd.toml"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("on cli-x/solution"), "{stdout}");
+    assert!(!stdout.contains("navd/solution"), "{stdout}");
+
+    let out = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["--prefix", "/cli-x", "--check-config"])
+        .arg(repo_file("config/navd.toml"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("--prefix"), "{stderr}");
+
+    let help = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .arg("--help")
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(help.contains("--prefix <NAME>"), "{help}");
+}
+
+#[test]
+fn the_prefix_on_the_command_line_overrides_the_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let in_file = unique_prefix("file");
+    let given = unique_prefix("cli");
+    let mut status = StatusClient::new(&settings(&given)).unwrap();
+    let mut navd = Navd::start_with_args(
+        dir.path(),
+        &sim_config(&in_file, "status_period_s = 0.2\n"),
+        &["--prefix", &given],
+        &[],
+    );
+    navd.wait_log("navd running", START);
+    let s = status_until(&mut status, &navd, Duration::from_secs(10), |s| {
+        s.imu_received > 0
+    });
+    assert!(s.solutions_published > 0);
+    assert!(navd.log_text().contains(&format!("on {given}/solution")));
+    // A reload re-reads the file but keeps the command line's prefix.
+    navd.signal(libc::SIGHUP);
+    navd.wait_log("configuration reloaded", Duration::from_secs(5));
+    let log = navd.log_text();
+    assert!(!log.contains("take effect after a restart"), "{log}");
+    let seq = s.seq;
+    status_until(&mut status, &navd, Duration::from_secs(10), |s| {
+        s.seq > seq + 2
+    });
+    navd.signal(libc::SIGTERM);
+    let exit = navd.wait(Duration::from_secs(5)).expect("no exit");
+    assert!(exit.success(), "{exit:?}");
+}
