@@ -1,4 +1,5 @@
-//! The real `navd` from outside: `--prefix` on the command line.
+//! The real `navd` from outside: `--prefix` on the command line and the rates of the line it
+//! logs when it stops.
 
 mod daemon_common;
 
@@ -106,4 +107,64 @@ fn the_prefix_on_the_command_line_overrides_the_files() {
     navd.signal(libc::SIGTERM);
     let exit = navd.wait(Duration::from_secs(5)).expect("no exit");
     assert!(exit.success(), "{exit:?}");
+}
+
+/// The GNSS rate of navd's `stopped: ...` line.
+fn stop_line_gnss_hz(log: &str) -> f64 {
+    let line = log
+        .lines()
+        .find(|l| l.contains("stopped: "))
+        .unwrap_or_else(|| panic!("no stop line:\n{log}"));
+    let after = &line[line.find("GNSS ").expect("GNSS in the stop line") + 5..];
+    after[..after.find(" Hz").unwrap()].parse().unwrap()
+}
+
+#[test]
+fn the_stop_line_reports_the_gnss_rate_of_a_whole_period() {
+    // The simulator's receiver gives one fix per second; statuses every 2 s; the stop comes
+    // 0.3 s into a period, so a rate over that fraction would be 0 or above 3 Hz.
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = unique_prefix("rate");
+    let mut status = StatusClient::new(&settings(&prefix)).unwrap();
+    let mut navd = Navd::start(
+        dir.path(),
+        &sim_config(&prefix, "status_period_s = 2.0\n"),
+        &[],
+    );
+    navd.wait_log("navd running", START);
+    let last = status_until(&mut status, &navd, Duration::from_secs(20), |s| s.seq >= 2);
+    std::thread::sleep(Duration::from_millis(300));
+    navd.signal(libc::SIGTERM);
+    let exit = navd.wait(Duration::from_secs(5)).expect("no exit");
+    assert!(exit.success(), "{exit:?}");
+    let mut fin = None;
+    while let Some(s) = status.next(Duration::from_millis(100)).unwrap() {
+        fin = Some(s);
+    }
+    let fin = fin.expect("the final status");
+    assert_eq!(
+        fin.seq,
+        last.seq + 1,
+        "the final status follows the last regular one"
+    );
+    assert!(fin.gnss_received >= last.gnss_received);
+    let stop_hz = stop_line_gnss_hz(&navd.log_text());
+    eprintln!(
+        "last status {} Hz, final status {} Hz, stop line {stop_hz} Hz",
+        last.gnss_rate_hz, fin.gnss_rate_hz
+    );
+    // One function for both: the stop line is the final status, whose rates are the last
+    // whole period's.
+    assert_eq!(fin.gnss_rate_hz, last.gnss_rate_hz);
+    assert!((stop_hz - fin.gnss_rate_hz).abs() < 0.051, "{stop_hz}");
+    // A 1 Hz receiver counted over 2 s: 1, 2 or 3 fixes.
+    assert!(
+        (0.4..=1.6).contains(&stop_hz),
+        "{stop_hz} Hz for a 1 Hz receiver"
+    );
+    assert!(
+        (fin.imu_rate_hz - 200.0).abs() < 20.0,
+        "{}",
+        fin.imu_rate_hz
+    );
 }

@@ -9,15 +9,58 @@ use super::clock::monotonic_ns;
 use super::pipeline::Pipeline;
 use super::shared::FilterSummary;
 
+/// The rates of the status (IMU samples, GNSS fixes, solutions per second), each counted over
+/// a whole status period.
+///
+/// A period is what lies between two regular statuses. The final status, made when navd stops
+/// part-way through a period, reports the rates of the last whole period: a count over a
+/// fraction of a period says little about a slow source (one 1 Hz fix in the 0.3 s before a
+/// stop would read 3.3 Hz, none 0 Hz). Before the first whole period, the time since the
+/// start is all there is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeriodRates<const K: usize> {
+    start_ns: i64,
+    start: [u64; K],
+    last: Option<[f64; K]>,
+}
+
+impl<const K: usize> PeriodRates<K> {
+    /// Counting from `start` at `now_ns`.
+    pub fn new(now_ns: i64, start: [u64; K]) -> Self {
+        Self {
+            start_ns: now_ns,
+            start,
+            last: None,
+        }
+    }
+
+    /// The rates (Hz) of `counts` at `now_ns`. `ends_period`: a regular status, which closes
+    /// the period (its rates are those of the period, and the next period starts now); false
+    /// for a status within a period (the final one), which reports the last whole period's
+    /// rates and changes nothing.
+    pub fn rates(&mut self, now_ns: i64, counts: [u64; K], ends_period: bool) -> [f64; K] {
+        if !ends_period && let Some(r) = self.last {
+            return r;
+        }
+        let dt = ((now_ns - self.start_ns) as f64 * 1e-9).max(1e-9);
+        let r = std::array::from_fn(|k| counts[k].saturating_sub(self.start[k]) as f64 / dt);
+        if ends_period {
+            self.start_ns = now_ns;
+            self.start = counts;
+            self.last = Some(r);
+        }
+        r
+    }
+}
+
 /// Builds successive status messages; keeps what the rates are computed from.
 #[derive(Debug)]
 pub struct StatusBuilder {
     seq: u64,
     t_start_ns: i64,
-    prev_ns: i64,
+    rates: PeriodRates<3>,
     prev_imu: u64,
     prev_gnss: u64,
-    prev_published: u64,
     prev_queue_full: u64,
     prev_late: u64,
     prev_lost_samples: u64,
@@ -35,10 +78,9 @@ impl StatusBuilder {
         Self {
             seq: 0,
             t_start_ns: now,
-            prev_ns: now,
+            rates: PeriodRates::new(now, [0; 3]),
             prev_imu: 0,
             prev_gnss: 0,
-            prev_published: 0,
             prev_queue_full: 0,
             prev_late: 0,
             prev_lost_samples: 0,
@@ -55,19 +97,30 @@ impl StatusBuilder {
         self.summary.as_ref()
     }
 
-    /// The status now.
+    /// The status now, at the end of a status period (the rates are the period's).
     pub fn build(&mut self, p: &Pipeline) -> NavStatus {
+        self.make(p, true)
+    }
+
+    /// The final status, made when navd stops within a period: the counters now, the rates
+    /// of the last whole period ([`PeriodRates`]).
+    pub fn build_final(&mut self, p: &Pipeline) -> NavStatus {
+        self.make(p, false)
+    }
+
+    fn make(&mut self, p: &Pipeline, ends_period: bool) -> NavStatus {
         let s = &p.shared;
         while let Some(sum) = s.summary_queue.pop() {
             self.summary = Some(sum);
         }
         let now = monotonic_ns();
-        let dt = ((now - self.prev_ns) as f64 * 1e-9).max(1e-9);
         let imu = s.ingest.received.get();
         let gnss = s.aiding.gnss_received.get();
         let published = s.mech.published.get();
         let queue_full = s.ingest.queue_full.get() + s.mech.record_queue_full.get();
         let late = s.mech.corrections_late.get();
+        let [imu_rate_hz, gnss_rate_hz, solution_rate_hz] =
+            self.rates.rates(now, [imu, gnss, published], ends_period);
         if gnss > self.prev_gnss {
             self.last_gnss_ns = now;
         }
@@ -119,9 +172,9 @@ impl StatusBuilder {
             seq: self.seq,
             t_status_ns: now,
             uptime_s: (now - self.t_start_ns) as f64 * 1e-9,
-            imu_rate_hz: (imu - self.prev_imu) as f64 / dt,
-            gnss_rate_hz: (gnss - self.prev_gnss) as f64 / dt,
-            solution_rate_hz: (published - self.prev_published) as f64 / dt,
+            imu_rate_hz,
+            gnss_rate_hz,
+            solution_rate_hz,
             phase: view.map_or(0, |v| v.phase as u32),
             states: self.summary.map_or(0, |x| x.states),
             imu_received: imu,
@@ -164,10 +217,8 @@ impl StatusBuilder {
             align_known: view.map_or(0, |v| v.align.known),
         };
         self.seq += 1;
-        self.prev_ns = now;
         self.prev_imu = imu;
         self.prev_gnss = gnss;
-        self.prev_published = published;
         self.prev_queue_full = queue_full;
         self.prev_late = late;
         self.prev_lost_samples = lost_samples;
@@ -200,4 +251,39 @@ pub fn status_line(s: &NavStatus) -> String {
         s.mech_latency.p50_ns as f64 * 1e-3,
         s.mech_latency.p99_ns as f64 * 1e-3
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PeriodRates;
+
+    const S: i64 = 1_000_000_000;
+
+    #[test]
+    fn a_status_within_a_period_reports_the_last_whole_periods_rates() {
+        // A 1 Hz receiver: one fix per second, statuses at 1 s and 2 s, the stop 0.3 s later
+        // with a fix in between, then one without.
+        let mut r = PeriodRates::new(0, [0]);
+        assert_eq!(r.rates(S, [1], true), [1.0]);
+        assert_eq!(r.rates(2 * S, [2], true), [1.0]);
+        assert_eq!(r.rates(2 * S + 3 * S / 10, [3], false), [1.0]);
+        assert_eq!(r.rates(2 * S + 3 * S / 10, [2], false), [1.0]);
+        // The final status changed nothing: the next period still starts at 2 s.
+        assert_eq!(r.rates(4 * S, [4], true), [1.0]);
+    }
+
+    #[test]
+    fn before_the_first_whole_period_the_rate_is_over_the_time_since_the_start() {
+        let mut r = PeriodRates::new(0, [0, 0]);
+        assert_eq!(r.rates(S / 2, [100, 1], false), [200.0, 2.0]);
+        // Still no whole period: the same answer, from the start again.
+        assert_eq!(r.rates(S, [200, 1], false), [200.0, 1.0]);
+    }
+
+    #[test]
+    fn a_regular_status_counts_its_own_period_only() {
+        let mut r = PeriodRates::new(0, [10]);
+        assert_eq!(r.rates(2 * S, [30], true), [10.0]);
+        assert_eq!(r.rates(3 * S, [30], true), [0.0]);
+    }
 }

@@ -143,8 +143,9 @@ pub fn supervise(
     tracing::info!(?exit, "stopping");
     let t = Instant::now();
     pipeline.stop();
-    // The last status, with the final counters.
-    let s = builder.build(pipeline);
+    // The last status, with the final counters and the last whole period's rates (the
+    // period the stop cut short is too short to count a 1 Hz receiver in).
+    let s = builder.build_final(pipeline);
     status_sink.publish(&s);
     tracing::info!(
         stop_ms = t.elapsed().as_secs_f64() * 1e3,
