@@ -1,5 +1,5 @@
-//! The real `navd` from outside: `--prefix` on the command line and the rates of the line it
-//! logs when it stops.
+//! The real `navd` from outside: `--prefix` on the command line, the rates of the line it
+//! logs when it stops and the GNSS event service a driver opens.
 
 mod daemon_common;
 
@@ -7,8 +7,13 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use daemon_common::{Navd, settings, unique_prefix};
-use navd::ipc::StatusClient;
-use navd::ipc::abi::NavStatus;
+use iceoryx2::prelude::PortFactory;
+use nalgebra::Vector3;
+use navd::daemon::clock::monotonic_ns;
+use navd::earth::Geodetic;
+use navd::gnss::{FixQuality, GnssFix};
+use navd::ipc::abi::{GnssFixMsg, NavStatus, health_flags};
+use navd::ipc::{GnssPublisher, NavdNode, StatusClient, Topic};
 
 const START: Duration = Duration::from_secs(30);
 
@@ -167,4 +172,75 @@ fn the_stop_line_reports_the_gnss_rate_of_a_whole_period() {
         "{}",
         fin.imu_rate_hz
     );
+}
+
+#[test]
+fn a_gnss_driver_finds_the_event_service_while_navd_runs_and_its_fixes_arrive() {
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = unique_prefix("gnssev");
+    let ipc = settings(&prefix);
+    let mut status = StatusClient::new(&ipc).unwrap();
+    let mut navd = Navd::start(
+        dir.path(),
+        &sim_config(
+            &prefix,
+            "status_period_s = 0.2\n[gnss]\nsource = \"iceoryx2\"\n",
+        ),
+        &[],
+    );
+    navd.wait_log("navd running", START);
+
+    // A driver that only opens (never creates) both services of <prefix>/gnss.
+    let node = NavdNode::new(&ipc, "test-gnss-driver").unwrap();
+    let (_, sn) = node.service_name(Topic::Gnss).unwrap();
+    let s = ipc.gnss;
+    let event = node
+        .node()
+        .service_builder(&sn)
+        .event()
+        .max_notifiers(s.max_publishers)
+        .max_listeners(s.max_subscribers)
+        .max_nodes(s.max_nodes)
+        .open()
+        .expect("navd created the event service <prefix>/gnss");
+    // navd listens on it.
+    assert_eq!(event.dynamic_config().number_of_listeners(), 1);
+    let notifier = event.notifier_builder().create().unwrap();
+    let pubsub = node
+        .node()
+        .service_builder(&sn)
+        .publish_subscribe::<GnssFixMsg>()
+        .open()
+        .expect("navd created the publish-subscribe service <prefix>/gnss");
+    assert!(pubsub.dynamic_config().number_of_subscribers() >= 1);
+    drop(pubsub);
+
+    // Fixes published (with their notification) reach the aiding thread.
+    let publisher = GnssPublisher::new(&node).unwrap();
+    let before = status_until(&mut status, &navd, Duration::from_secs(5), |_| true);
+    let sent = 5;
+    for k in 0..sent {
+        let t_ns = monotonic_ns();
+        let t = t_ns as f64 * 1e-9;
+        let fix = GnssFix {
+            t,
+            t_arrival: t,
+            pos: Geodetic::from_degrees(30.0, 114.0, 20.0),
+            sigma_pos_n: Vector3::new(1.5, 1.5, 3.0),
+            vel: None,
+            quality: FixQuality::Single,
+        };
+        publisher
+            .publish(&GnssFixMsg::from_fix(&fix, k, t_ns))
+            .unwrap();
+        notifier.notify().unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let after = status_until(&mut status, &navd, Duration::from_secs(5), |s| {
+        s.gnss_received >= before.gnss_received + sent
+    });
+    assert!(after.health & health_flags::GNSS_OK != 0);
+    navd.signal(libc::SIGTERM);
+    let exit = navd.wait(Duration::from_secs(5)).expect("no exit");
+    assert!(exit.success(), "{exit:?}\n{}", navd.log_text());
 }

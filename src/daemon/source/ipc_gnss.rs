@@ -5,7 +5,16 @@
 //! was received (`CLOCK_MONOTONIC`, s). A message with another `layout_version` or a
 //! `has_velocity` other than 0 or 1 cannot be interpreted: it is counted
 //! ([`IpcGnssSource::unreadable`]) and skipped. Values are not checked (the aiding thread
-//! does). The subscriber has no listener (nothing waits on it).
+//! does).
+//!
+//! The source opens (or creates) both services of the topic, the publish-subscribe service
+//! and the event service of the same name, as every other navd port does, so that a driver
+//! that only opens them (iceoryx2's `open()`, not `open_or_create()`) finds them while navd
+//! runs. Its listener is not waited on: the aiding thread polls at every epoch record (every
+//! `aiding_period_ms`), and fuses a fix at its measurement time whenever it arrives within
+//! the horizon, so waking it per fix would save at most an aiding period. The driver's
+//! notifications are consumed after the fixes they announce (a non-blocking receive), so
+//! that they never pile up.
 
 use serde::Deserialize;
 
@@ -43,11 +52,12 @@ fn ipc_error(name: &str, e: IpcError) -> SourceError {
 }
 
 impl IpcGnssSource {
-    /// Creates a node (`navd-gnss-source`) and subscribes to `<prefix>/gnss`.
+    /// Creates a node (`navd-gnss-source`), subscribes to `<prefix>/gnss` and listens on its
+    /// event service (both opened, or created if the driver has not yet).
     pub fn new(settings: &IpcSettings, options: IpcGnssOptions) -> Result<Self, SourceError> {
         let name = format!("gnss iceoryx2 {}", settings.service_name(Topic::Gnss));
         let node = NavdNode::new(settings, "navd-gnss-source").map_err(|e| ipc_error(&name, e))?;
-        let subscriber = GnssSubscriber::new_polling(&node).map_err(|e| ipc_error(&name, e))?;
+        let subscriber = GnssSubscriber::new(&node).map_err(|e| ipc_error(&name, e))?;
         Ok(Self {
             subscriber,
             options,
@@ -71,6 +81,7 @@ impl IpcGnssSource {
 
 impl AidSource for IpcGnssSource {
     fn poll(&mut self, _t: f64, out: &mut Vec<Aid>) -> Result<(), SourceError> {
+        let mut received = false;
         while let Some(msg) = self
             .subscriber
             .try_receive()
@@ -84,6 +95,13 @@ impl AidSource for IpcGnssSource {
                     self.last_unreadable = Some(why);
                 }
             }
+            received = true;
+        }
+        // The notifications of the fixes just taken (none is waited for). A failure only
+        // leaves notifications pending (a driver's notify then finds the listener full and
+        // drops it), never a fix: it does not close the source.
+        if received && let Err(e) = self.subscriber.drain_notifications() {
+            tracing::debug!(source = %self.name, "notifications not consumed: {e}");
         }
         Ok(())
     }
