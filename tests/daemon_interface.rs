@@ -1,19 +1,23 @@
 //! The real `navd` from outside: `--prefix` on the command line, the rates of the line it
-//! logs when it stops and the GNSS event service a driver opens.
+//! logs when it stops, the GNSS event service a driver opens, and a prompt stop while the IMU
+//! is lost.
 
 mod daemon_common;
 
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use daemon_common::{Navd, settings, unique_prefix};
+use daemon_common::{DRIVE_IMU_KEYS, Navd, settings, unique_prefix};
 use iceoryx2::prelude::PortFactory;
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use navd::daemon::clock::monotonic_ns;
+use navd::daemon::source::GpsTime;
 use navd::earth::Geodetic;
 use navd::gnss::{FixQuality, GnssFix};
-use navd::ipc::abi::{GnssFixMsg, NavStatus, health_flags};
-use navd::ipc::{GnssPublisher, NavdNode, StatusClient, Topic};
+use navd::imu::stationary::stationary_rates;
+use navd::imu::{ImuSample, SampleKind};
+use navd::ipc::abi::{GnssFixMsg, ImuSampleMsg, NavStatus, health_flags};
+use navd::ipc::{GnssPublisher, ImuPublisher, NavdNode, StatusClient, Topic};
 
 const START: Duration = Duration::from_secs(30);
 
@@ -243,4 +247,74 @@ fn a_gnss_driver_finds_the_event_service_while_navd_runs_and_its_fixes_arrive() 
     navd.signal(libc::SIGTERM);
     let exit = navd.wait(Duration::from_secs(5)).expect("no exit");
     assert!(exit.success(), "{exit:?}\n{}", navd.log_text());
+}
+
+/// Publishes an IMU at rest at 200 Hz for `duration` (stamped on CLOCK_MONOTONIC).
+fn publish_at_rest(publisher: &ImuPublisher, seq: &mut u64, duration: Duration) {
+    let pos = Geodetic::from_degrees(45.0, 7.0, 300.0);
+    let (w, f) = stationary_rates(&pos, &UnitQuaternion::identity());
+    let end = Instant::now() + duration;
+    let period = Duration::from_secs_f64(1.0 / 200.0);
+    let mut next = Instant::now();
+    while Instant::now() < end {
+        let s = ImuSample {
+            t: 0.0,
+            gyro: w,
+            accel: f,
+            kind: SampleKind::Rates,
+        };
+        let msg = ImuSampleMsg::from_sample(&s, *seq, monotonic_ns(), GpsTime::UNKNOWN);
+        publisher.publish_stamped(&msg).unwrap();
+        *seq += 1;
+        next += period;
+        if let Some(d) = next.checked_duration_since(Instant::now()) {
+            std::thread::sleep(d);
+        }
+    }
+}
+
+/// `stop_ms=` of navd's `stopped` line: from the stop request to every thread joined.
+fn stop_ms(log: &str) -> f64 {
+    let line = log.lines().find(|l| l.contains("stopped: ")).unwrap();
+    let v = &line[line.find("stop_ms=").unwrap() + 8..];
+    v[..v
+        .find(|c: char| c != '.' && !c.is_ascii_digit())
+        .unwrap_or(v.len())]
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn sigterm_stops_navd_promptly_while_the_imu_is_lost() {
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = unique_prefix("lost");
+    let ipc = settings(&prefix);
+    let node = NavdNode::new(&ipc, "test-imu-driver").unwrap();
+    let publisher = ImuPublisher::new(&node).unwrap();
+    let mut status = StatusClient::new(&ipc).unwrap();
+    let config = format!(
+        "[ipc]\nprefix = \"{prefix}\"\n[daemon]\nstatus_period_s = 0.1\n\
+         [imu]\nsource = \"iceoryx2\"\n{DRIVE_IMU_KEYS}"
+    );
+    let mut navd = Navd::start(dir.path(), &config, &[]);
+    navd.wait_log("navd running", START);
+    let mut seq = 0;
+    publish_at_rest(&publisher, &mut seq, Duration::from_millis(500));
+    // Silent: lost within three periods; then well into the mechanization thread's wait.
+    status_until(&mut status, &navd, Duration::from_secs(5), |s| {
+        s.health & health_flags::IMU_LOST != 0
+    });
+    std::thread::sleep(Duration::from_millis(250));
+    navd.signal(libc::SIGTERM);
+    let t = Instant::now();
+    let exit = navd.wait(Duration::from_secs(5)).expect("no exit");
+    let elapsed = t.elapsed();
+    assert!(exit.success(), "{exit:?}\n{}", navd.log_text());
+    let joined = stop_ms(&navd.log_text());
+    eprintln!(
+        "IMU lost: SIGTERM to exit {:.1} ms, stop request to threads joined {joined:.1} ms",
+        elapsed.as_secs_f64() * 1e3
+    );
+    // Generous: a loaded machine delays everything; the figures are printed above.
+    assert!(elapsed < Duration::from_secs(1), "{elapsed:?}");
 }

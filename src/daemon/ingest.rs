@@ -45,8 +45,9 @@ pub fn run(
     let period_s = 1.0 / source.nominal_rate_hz().max(1e-3);
     let silence_period_s = 1.0 / source.silence_rate_hz().max(1e-3);
     let silence_ns = (params.silence_periods * silence_period_s * 1e9) as i64;
-    // Wake at least once per period, so that a stop request is seen.
-    let timeout = Duration::from_secs_f64(period_s.clamp(1e-4, 0.1));
+    // Wake at least once per period and every 20 ms, so that a stop request is seen within
+    // 20 ms (the source's wait, a socket receive for iceoryx2, cannot be woken from outside).
+    let timeout = Duration::from_secs_f64(period_s.clamp(1e-4, 0.02));
     let mut builder = IncrementBuilder::new(params.limits);
     let mut reject_log = LogLimiter::new(10, 1.0);
     let mut full_log = LogLimiter::new(3, 1.0);

@@ -28,7 +28,7 @@ use super::mech::{MechLatency, SolutionSink};
 use super::rt::ThreadSettings;
 use super::shared::Shared;
 use super::source::{AidSource, ImuSource, SourceError};
-use super::wait;
+use super::wait::{self, Wake};
 
 /// Makes the IMU source, in the ingest thread.
 pub type ImuFactory = Box<dyn FnOnce() -> Result<Box<dyn ImuSource>, SourceError> + Send>;
@@ -110,6 +110,9 @@ pub struct Pipeline {
     pub arrival_latency: Reader,
     handles: Vec<(&'static str, JoinHandle<()>)>,
     errors: mpsc::Receiver<(&'static str, String)>,
+    /// Wakes the mechanization and aiding threads, so that a stop request does not wait for
+    /// the end of their wait (up to 100 ms while the IMU is lost).
+    wake: [Wake; 2],
 }
 
 impl Pipeline {
@@ -124,6 +127,7 @@ impl Pipeline {
         let [t_ingest, t_mech, t_aiding] = spec.threads;
         let (wake_mech, wait_mech) = wait::pair(t_mech.wait_mode());
         let (wake_aiding, wait_aiding) = wait::pair(t_aiding.wait_mode());
+        let wake = [wake_mech.clone(), wake_aiding.clone()];
         let (own_rec, own_read) = latency::channel();
         let (arr_rec, arr_read) = latency::channel();
         // Each thread reports Ok once running, or its start-up error; later failures too.
@@ -259,6 +263,7 @@ impl Pipeline {
             arrival_latency: arr_read,
             handles,
             errors: err_rx,
+            wake,
         };
         for _ in 0..3 {
             match ready_rx.recv_timeout(Duration::from_secs(30)) {
@@ -289,11 +294,18 @@ impl Pipeline {
         self.handles.iter().all(|(_, h)| h.is_finished())
     }
 
-    /// Requests a stop and joins the threads.
+    /// Requests a stop, wakes the threads that may be parked and joins them.
+    ///
+    /// The mechanization and aiding threads park between their inputs (with their `block` or
+    /// `hybrid` wait): they are woken here and see the stop flag at once. The ingest thread
+    /// waits in its source for at most one sample period (at most 20 ms).
     pub fn stop(&mut self) {
         self.shared
             .stop
             .store(true, std::sync::atomic::Ordering::Release);
+        for w in &self.wake {
+            w.wake();
+        }
         for (name, h) in self.handles.drain(..) {
             if h.join().is_err() {
                 tracing::error!(thread = name, "thread panicked");

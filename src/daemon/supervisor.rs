@@ -1,8 +1,11 @@
 //! The main thread's work while the pipeline runs: signals, the 1 Hz status, systemd's
 //! notifications and watchdog.
 //!
-//! - `SIGINT`/`SIGTERM`: stop. The threads see the stop flag within their 100 ms wait; no
-//!   output is left half-written (a solution is published whole or not at all).
+//! - `SIGINT`/`SIGTERM`: stop. This thread wakes at the signal (a self-pipe ends its 20 ms
+//!   sleep), and [`Pipeline::stop`](super::pipeline::Pipeline::stop) wakes the mechanization
+//!   and aiding threads (parked until their next input, up to 100 ms while the IMU is lost);
+//!   the ingest thread's source waits at most 20 ms. No output is left half-written (a
+//!   solution is published whole or not at all).
 //! - `SIGHUP`: reload what can change at run time (the caller's `reload` closure: the
 //!   publishing decimation and the log level); everything else needs a restart, and the
 //!   reload says which keys differ.
@@ -12,6 +15,9 @@
 //!   lost (a stalled pipeline or a silent IMU lets systemd's watchdog fire), `STOPPING=1` on
 //!   shutdown. Without `NOTIFY_SOCKET` these are no-ops.
 
+use std::io::Read;
+use std::os::fd::AsRawFd;
+use std::os::unix::net::UnixStream;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -41,11 +47,14 @@ pub enum Exit {
     Failed(String),
 }
 
-/// Signal flags registered with the OS.
+/// Signal flags registered with the OS, and a self-pipe that wakes the main thread.
 #[derive(Debug)]
 pub struct Signals {
     term: Arc<AtomicBool>,
     hup: Arc<AtomicBool>,
+    /// The read end of a socket pair the signal handler writes a byte to (after setting the
+    /// flag), so that [`Signals::sleep`] ends at the signal rather than at its timeout.
+    wake: UnixStream,
 }
 
 impl Signals {
@@ -57,7 +66,36 @@ impl Signals {
             signal_hook::flag::register(sig, term.clone())?;
         }
         signal_hook::flag::register(signal_hook::consts::SIGHUP, hup.clone())?;
-        Ok(Self { term, hup })
+        // Registered after the flags: a handler runs its actions in registration order, so
+        // the flag is set when the sleeper wakes.
+        let (wake, write) = UnixStream::pair()?;
+        wake.set_nonblocking(true)?;
+        for sig in [
+            signal_hook::consts::SIGINT,
+            signal_hook::consts::SIGTERM,
+            signal_hook::consts::SIGHUP,
+        ] {
+            signal_hook::low_level::pipe::register(sig, write.try_clone()?)?;
+        }
+        Ok(Self { term, hup, wake })
+    }
+
+    /// Sleeps until one of the signals arrives or `timeout` passes (`poll` on the self-pipe:
+    /// no busy waiting); consumes what the handler wrote.
+    pub fn sleep(&self, timeout: Duration) {
+        let mut fd = libc::pollfd {
+            fd: self.wake.as_raw_fd(),
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        let ms = timeout.as_millis().min(i32::MAX as u128) as i32;
+        // SAFETY: `fd` is one valid pollfd for the duration of the call. EINTR or an error
+        // only shortens the sleep (the caller loops).
+        let ready = unsafe { libc::poll(&mut fd, 1, ms) };
+        if ready > 0 {
+            let mut buf = [0u8; 64];
+            while matches!((&self.wake).read(&mut buf), Ok(n) if n > 0) {}
+        }
     }
 }
 
@@ -94,7 +132,7 @@ pub fn supervise(
     let mut wd_epochs = pipeline.shared.mech.epochs.get();
     let mut next_status = Instant::now() + period;
     let exit = loop {
-        std::thread::sleep(Duration::from_millis(20));
+        signals.sleep(Duration::from_millis(20));
         if signals.term.load(Ordering::Relaxed) {
             break Exit::Signal;
         }
