@@ -5,7 +5,8 @@
 //! and solution buffers hold the whole run (`--buffer 2048`), so that a consumer descheduled
 //! for a while on a loaded machine loses nothing: what is checked is that every sample is
 //! delivered and measured, not how long a stall the default buffers ride out. A SIGINT in the
-//! middle of a run stops every child process.
+//! middle of a run stops every child process. `--cpu-navd-threads` puts each of navd's threads
+//! on its CPU (read from `/proc` while the run goes on).
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -152,4 +153,109 @@ fn sigint_stops_every_child() {
         .filter(|e| e.file_name().to_string_lossy().starts_with(&tag))
         .collect();
     assert!(dirs.is_empty(), "run directory left behind: {dirs:?}");
+}
+
+/// `(comm, Cpus_allowed_list)` of every thread of process `pid`.
+fn threads_of(pid: &str) -> Vec<(String, String)> {
+    let mut v = Vec::new();
+    for task in std::fs::read_dir(format!("/proc/{pid}/task"))
+        .unwrap()
+        .flatten()
+    {
+        let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+        let status = std::fs::read_to_string(task.path().join("status")).unwrap_or_default();
+        if let Some(cpus) = status
+            .lines()
+            .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+        {
+            v.push((comm.trim().to_owned(), cpus.trim().to_owned()));
+        }
+    }
+    v
+}
+
+#[test]
+fn cpu_navd_threads_places_each_navd_thread_on_its_cpu() {
+    // Two CPUs are enough to tell the placement apart: ingest and mechanization on CPU 0,
+    // aiding on CPU 1 (one CPU: everything on 0, still each thread pinned as asked).
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let aiding = if cpus >= 2 { "1" } else { "0" };
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("latency.json");
+    let mut child = Command::new(BIN)
+        .args([
+            "--only",
+            "navd",
+            "--duration",
+            "3",
+            "--warmup",
+            "0.5",
+            "--buffer",
+            "4096",
+            "--cpu-navd-threads",
+            &format!("ingest=0,mech=0,aiding={aiding}"),
+            "--json",
+        ])
+        .arg(&json)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let tag = format!("navd-latency-{}-", child.id());
+    // navd is running (ready, threads started and pinned) once the producer has started.
+    let start = Instant::now();
+    let navd_pid = loop {
+        let procs = processes_with(&tag);
+        if procs.iter().any(|p| p.contains("producer")) {
+            let navd = procs
+                .iter()
+                .find(|p| p.contains("navd.toml"))
+                .expect("navd runs while the producer does");
+            break navd[..navd.find(':').unwrap()].to_owned();
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the producer never started: {procs:?}"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "navd-latency exited early"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let threads = threads_of(&navd_pid);
+    eprintln!("navd's threads: {threads:?}");
+    let of = |name: &str| {
+        threads
+            .iter()
+            .find(|(c, _)| c == name)
+            .unwrap_or_else(|| panic!("no thread {name}: {threads:?}"))
+            .1
+            .clone()
+    };
+    assert_eq!(of("navd-ingest"), "0");
+    assert_eq!(of("navd-mech"), "0");
+    assert_eq!(of("navd-aiding"), aiding);
+    // The main thread is not pinned: it keeps what navd-latency (like this test) may use.
+    let own = std::fs::read_to_string("/proc/self/status").unwrap();
+    let own = own
+        .lines()
+        .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+        .unwrap()
+        .trim()
+        .to_owned();
+    assert_eq!(of("navd"), own);
+
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let p = &doc["parameters"]["cpu_navd_threads"];
+    assert_eq!(p["ingest"], 0);
+    assert_eq!(p["mechanization"], 0);
+    assert_eq!(p["aiding"], aiding.parse::<u64>().unwrap());
+    assert!(doc["parameters"]["cpu_navd"].is_null());
 }

@@ -3,6 +3,7 @@
 //! ```text
 //! navd-latency [--rate-hz 1000] [--duration 10] [--warmup 1] [--wait block|spin|hybrid]
 //!              [--spin-us 50] [--cpu-producer N] [--cpu-navd N] [--cpu-consumer N]
+//!              [--cpu-navd-threads ingest=N,mech=N,aiding=N]
 //!              [--rt-priority N] [--only navd|baseline|both] [--json FILE] [--plot FILE.png]
 //! ```
 //!
@@ -27,6 +28,7 @@ use navd::daemon::wait::WaitKind;
 use navd::latency_bench::chain::{ChainResult, Middle, Programs, RunOptions, run_chain};
 use navd::latency_bench::hops::producer::ProducerOptions;
 use navd::latency_bench::hops::{self, write_json};
+use navd::latency_bench::navd_config::NavdCpus;
 use navd::latency_bench::plot::plot_cdf;
 use navd::latency_bench::report::{Document, Parameters};
 use navd::latency_bench::{BenchError, HopWait, run_settings, sched};
@@ -116,6 +118,11 @@ struct RunArgs {
     /// Pin navd's threads (and the forwarder) to this CPU.
     #[arg(long)]
     cpu_navd: Option<usize>,
+    /// Pin each of navd's threads to a CPU of its own: NAME=CPU,... with the names ingest,
+    /// mech and aiding (navd's [threads.ingest|mechanization|aiding] cpu); a thread not named
+    /// follows --cpu-navd. The forwarder takes --cpu-navd, else the mech CPU.
+    #[arg(long, value_name = "ingest=N,mech=N,aiding=N")]
+    cpu_navd_threads: Option<NavdCpus>,
     /// Pin the consumer to this CPU.
     #[arg(long)]
     cpu_consumer: Option<usize>,
@@ -360,6 +367,7 @@ fn run(a: &RunArgs) -> Result<()> {
         producer_spin_us: a.producer_spin_us,
         cpu_producer: a.cpu_producer,
         cpu_navd: a.cpu_navd,
+        cpu_navd_threads: a.cpu_navd_threads.unwrap_or_default(),
         cpu_consumer: a.cpu_consumer,
         rt_priority: a.rt_priority,
         buffer: a.buffer,

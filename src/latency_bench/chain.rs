@@ -18,7 +18,7 @@ use super::hops::consumer::ConsumerReport;
 use super::hops::forwarder::ForwarderReport;
 use super::hops::producer::ProducerReport;
 use super::hops::read_json;
-use super::navd_config::{NavdThreads, navd_config};
+use super::navd_config::{NavdCpus, NavdThreads, navd_config};
 use super::process::Proc;
 use super::summary::{decode_histogram, navd_own_work_from_log};
 use super::{BenchError, ChainSummary, HopWait, run_settings};
@@ -61,6 +61,9 @@ pub struct RunOptions {
     pub cpu_producer: Option<usize>,
     /// CPU of navd's threads and of the forwarder.
     pub cpu_navd: Option<usize>,
+    /// CPU of each of navd's threads, before `cpu_navd` ([`NavdCpus::resolve`]); the
+    /// forwarder, without `cpu_navd`, takes the mechanization thread's (it publishes).
+    pub cpu_navd_threads: NavdCpus,
     /// CPU of the consumer.
     pub cpu_consumer: Option<usize>,
     /// `SCHED_FIFO` priority of every process (navd: every thread).
@@ -163,7 +166,7 @@ pub fn run_chain(
             let cfg = dir.join("navd.toml");
             let threads = NavdThreads {
                 wait: opts.wait,
-                cpu: opts.cpu_navd,
+                cpus: opts.cpu_navd_threads.resolve(opts.cpu_navd),
                 rt_priority: opts.rt_priority,
             };
             std::fs::write(
@@ -190,7 +193,11 @@ pub fn run_chain(
             let mut args = os(&["forwarder"]);
             args.extend(prefix_args.iter().cloned());
             wait_args(&mut args, opts.wait);
-            sched_args(&mut args, opts.cpu_navd, opts.rt_priority);
+            sched_args(
+                &mut args,
+                opts.cpu_navd.or(opts.cpu_navd_threads.mechanization),
+                opts.rt_priority,
+            );
             args.extend([OsString::from("--ready-file"), ready.clone().into()]);
             args.extend([
                 OsString::from("--report"),

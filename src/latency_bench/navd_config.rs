@@ -1,19 +1,82 @@
 //! The daemon's configuration for a latency run: the IMU from iceoryx2 at the producer's rate
 //! (with a datasheet for the filter's model), no GNSS, the run's own service prefix, and the
-//! waiting mode, CPU and priority of the run on the ingest and mechanization threads (the
-//! two threads on the measured path; the aiding thread gets the CPU and priority too, and
-//! blocks as usual).
+//! waiting mode, CPUs and priority of the run on navd's threads: the waiting mode on the ingest
+//! and mechanization threads (the two threads on the measured path; the aiding thread blocks
+//! as usual), the priority on all three, and each thread's CPU (`[threads.<name>] cpu`) from
+//! `--cpu-navd-threads` or, for the threads it does not name, `--cpu-navd`.
+
+use std::str::FromStr;
+
+use serde::Serialize;
 
 use super::HopWait;
 use crate::ipc::{IpcSettings, Overflow, PubSubSettings};
+
+/// The CPU of each of navd's threads (`--cpu-navd-threads ingest=2,mech=3,aiding=4`); a
+/// thread not named is pinned as `--cpu-navd` says (or not at all).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct NavdCpus {
+    /// The ingest thread (`navd-ingest`).
+    pub ingest: Option<usize>,
+    /// The mechanization thread (`navd-mech`).
+    pub mechanization: Option<usize>,
+    /// The aiding thread (`navd-aiding`).
+    pub aiding: Option<usize>,
+}
+
+impl NavdCpus {
+    /// The CPU of the ingest, mechanization and aiding threads (in that order, the order of
+    /// navd's `[threads.*]`): each thread's own, else `all` (`--cpu-navd`).
+    pub fn resolve(&self, all: Option<usize>) -> [Option<usize>; 3] {
+        [self.ingest, self.mechanization, self.aiding].map(|c| c.or(all))
+    }
+
+    /// True if no thread is named.
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+impl FromStr for NavdCpus {
+    type Err = String;
+
+    /// `NAME=CPU[,NAME=CPU...]` with the names `ingest`, `mech` (or `mechanization`) and
+    /// `aiding`, each at most once.
+    fn from_str(text: &str) -> Result<Self, String> {
+        let mut cpus = Self::default();
+        for part in text.split(',') {
+            let (name, cpu) = part.split_once('=').ok_or_else(|| {
+                format!("`{part}`: expected NAME=CPU (names: ingest, mech, aiding)")
+            })?;
+            let cpu: usize = cpu
+                .trim()
+                .parse()
+                .map_err(|_| format!("`{part}`: the CPU must be a number (0-based)"))?;
+            let slot = match name.trim() {
+                "ingest" => &mut cpus.ingest,
+                "mech" | "mechanization" => &mut cpus.mechanization,
+                "aiding" => &mut cpus.aiding,
+                other => {
+                    return Err(format!(
+                        "`{other}`: unknown thread (ingest, mech or aiding)"
+                    ));
+                }
+            };
+            if slot.replace(cpu).is_some() {
+                return Err(format!("`{}` given twice", name.trim()));
+            }
+        }
+        Ok(cpus)
+    }
+}
 
 /// The scheduling of navd's threads in a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NavdThreads {
     /// How the ingest and mechanization threads wait.
     pub wait: HopWait,
-    /// Pin every thread to this CPU.
-    pub cpu: Option<usize>,
+    /// The CPU of the ingest, mechanization and aiding threads ([`NavdCpus::resolve`]).
+    pub cpus: [Option<usize>; 3],
     /// `SCHED_FIFO` priority of every thread.
     pub rt_priority: Option<i32>,
 }
@@ -36,11 +99,14 @@ pub fn navd_config(ipc: &IpcSettings, rate_hz: f64, threads: &NavdThreads) -> St
         "[daemon]\nimu_silence_periods = {:.1}\nstatus_period_s = 1.0\nlog = \"info\"\n\n",
         rate_hz.max(3.0)
     ));
-    for (name, wait) in [
+    for ((name, wait), cpu) in [
         ("ingest", Some(threads.wait)),
         ("mechanization", Some(threads.wait)),
         ("aiding", None),
-    ] {
+    ]
+    .into_iter()
+    .zip(threads.cpus)
+    {
         t.push_str(&format!("[threads.{name}]\n"));
         if let Some(w) = wait {
             t.push_str(&format!(
@@ -49,7 +115,7 @@ pub fn navd_config(ipc: &IpcSettings, rate_hz: f64, threads: &NavdThreads) -> St
                 w.spin_us
             ));
         }
-        if let Some(cpu) = threads.cpu {
+        if let Some(cpu) = cpu {
             t.push_str(&format!("cpu = {cpu}\n"));
         }
         if let Some(p) = threads.rt_priority {
@@ -93,7 +159,7 @@ mod tests {
                 kind: WaitKind::Hybrid,
                 spin_us: 70,
             },
-            cpu: Some(1),
+            cpus: [Some(1), Some(1), Some(1)],
             rt_priority: Some(80),
         };
         let ipc = run_settings("lat-test/navd", Some(1000));
@@ -111,5 +177,46 @@ mod tests {
         }
         assert_eq!(aiding.wait, WaitKind::Block);
         assert_eq!(aiding.rt_priority, Some(80));
+        assert_eq!(aiding.cpu, Some(1));
+    }
+
+    #[test]
+    fn each_thread_gets_its_own_cpu_and_the_others_that_of_cpu_navd() {
+        let cpus: NavdCpus = "ingest=2,mech=3".parse().unwrap();
+        assert_eq!(cpus.resolve(None), [Some(2), Some(3), None]);
+        assert_eq!(cpus.resolve(Some(0)), [Some(2), Some(3), Some(0)]);
+        let threads = NavdThreads {
+            wait: HopWait {
+                kind: WaitKind::Spin,
+                spin_us: 50,
+            },
+            cpus: "aiding=4,mechanization=3,ingest=2"
+                .parse::<NavdCpus>()
+                .unwrap()
+                .resolve(Some(0)),
+            rt_priority: None,
+        };
+        let text = navd_config(&run_settings("lat-test/navd", None), 1000.0, &threads);
+        let cfg = DaemonConfig::parse(&text, "navd.toml").unwrap();
+        let got: Vec<Option<usize>> = cfg.threads.iter().map(|t| t.cpu).collect();
+        assert_eq!(got, [Some(2), Some(3), Some(4)]);
+        assert!(cfg.threads.iter().all(|t| t.rt_priority.is_none()));
+        // Without any: unpinned.
+        assert_eq!(NavdCpus::default().resolve(None), [None; 3]);
+    }
+
+    #[test]
+    fn bad_thread_cpu_lists_are_refused() {
+        for bad in [
+            "",
+            "ingest",
+            "ingest=x",
+            "ingest=-1",
+            "gnss=1",
+            "ingest=1,ingest=2",
+            "mech=1,mechanization=2",
+        ] {
+            assert!(bad.parse::<NavdCpus>().is_err(), "{bad:?} accepted");
+        }
     }
 }

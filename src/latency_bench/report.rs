@@ -11,6 +11,7 @@
 use serde::Serialize;
 
 use super::chain::RunOptions;
+use super::navd_config::NavdCpus;
 use super::summary::{RatioPercentiles, SignedPercentiles};
 use super::{ChainSummary, Comparison};
 
@@ -33,6 +34,9 @@ pub struct Parameters {
     pub cpu_producer: Option<usize>,
     /// CPU of navd and the forwarder.
     pub cpu_navd: Option<usize>,
+    /// CPU of each of navd's threads (`ingest`, `mechanization`, `aiding`; `null`: as
+    /// `cpu_navd`).
+    pub cpu_navd_threads: NavdCpus,
     /// CPU of the consumer.
     pub cpu_consumer: Option<usize>,
     /// `SCHED_FIFO` priority.
@@ -57,6 +61,7 @@ impl Parameters {
             producer_spin_us: opts.producer_spin_us,
             cpu_producer: opts.cpu_producer,
             cpu_navd: opts.cpu_navd,
+            cpu_navd_threads: opts.cpu_navd_threads,
             cpu_consumer: opts.cpu_consumer,
             rt_priority: opts.rt_priority,
             buffer: opts.buffer,
