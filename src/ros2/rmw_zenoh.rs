@@ -416,6 +416,27 @@ impl NodeEntity {
         self.token_prefix(self.node_id, EntityKind::Node)
     }
 
+    /// The liveliness token of a subscription (`MS`) of this node, entity number
+    /// `entity_id`, on the fully qualified topic `fq_topic`: the publisher's layout with the
+    /// subscription's kind.
+    pub fn subscription_token(
+        &self,
+        entity_id: u64,
+        fq_topic: &str,
+        ty: &TypeInfo,
+        qos: &Qos,
+    ) -> Result<String, Ros2Error> {
+        validate_absolute(fq_topic, "the topic must be fully qualified")?;
+        Ok(format!(
+            "{}/{}/{}/{}/{}",
+            self.token_prefix(entity_id, EntityKind::Subscription),
+            mangle(fq_topic),
+            mangle(&ty.dds_name),
+            mangle(&ty.hash),
+            qos.to_token_string()
+        ))
+    }
+
     /// The fully qualified node name (`/navd_bridge`, `/ns/navd_bridge`).
     pub fn fully_qualified_name(&self) -> String {
         if self.namespace == "/" {
@@ -634,6 +655,20 @@ mod tests {
         assert!(
             o.liveliness_token
                 .contains("/navd_bridge/%car%one%odom/nav_msgs::msg::dds_::")
+        );
+    }
+
+    #[test]
+    fn a_subscription_token_is_the_publishers_with_ms() {
+        let node = NodeEntity::new(0, "ab", 0, "/", "navd_bridge").unwrap();
+        let p = PublisherEntity::new::<NavSatFix>(&node, 5, "/fix", Qos::default()).unwrap();
+        let s = node
+            .subscription_token(5, "/fix", &p.type_info, &Qos::default())
+            .unwrap();
+        assert_eq!(s, p.liveliness_token.replace("/MP/", "/MS/"));
+        assert!(
+            node.subscription_token(5, "fix", &p.type_info, &Qos::default())
+                .is_err()
         );
     }
 
