@@ -4,7 +4,9 @@
 //! Sections: `[bridge]` ([`BridgeSection`]), `[ipc]` (navd's [`IpcSettings`], exactly as navd
 //! and its tools read them), `[zenoh]` ([`ZenohSection`], with `[zenoh.tls]`,
 //! [`TlsSection`]), `[solution]` and `[status]` ([`OutputSection`]: the native outputs),
-//! `[gnss_in]` ([`GnssInSection`]). Unknown sections and keys, values of the wrong type and
+//! `[gnss_in]` ([`GnssInSection`]), `[ros2]` ([`Ros2Section`], with `[ros2.fix]`,
+//! `[ros2.odom]`, `[ros2.imu]`, `[ros2.diagnostics]`: [`Ros2TopicSection`]). Unknown sections
+//! and keys, values of the wrong type and
 //! values out of their domain are errors naming the file, the line, the dotted key and the
 //! reason ([`ConfigFileError`], as navd's own configuration).
 
@@ -15,12 +17,21 @@ use serde::Deserialize;
 use crate::daemon::config::table::{section, take_table};
 use crate::daemon::config::{ConfigFileError, parse_sections, read_config_text};
 use crate::ipc::IpcSettings;
+use crate::ros2::rmw_zenoh;
 
 /// The endpoint the bridge listens on when the file names none: the loopback only.
 pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
 
 /// The top-level sections.
-const SECTIONS: [&str; 6] = ["bridge", "ipc", "zenoh", "solution", "status", "gnss_in"];
+const SECTIONS: [&str; 7] = [
+    "bridge", "ipc", "zenoh", "solution", "status", "gnss_in", "ros2",
+];
+
+/// The anchor file's name in the state directory when `[ros2] anchor_file` is not set.
+pub const ANCHOR_FILE_NAME: &str = "odom_anchor.toml";
+
+/// The state directory when systemd gives none (`$STATE_DIRECTORY`).
+pub const DEFAULT_STATE_DIR: &str = "/var/lib/navd-bridge";
 
 /// `[bridge]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -166,14 +177,31 @@ pub enum InboundClock {
     Arrival,
 }
 
+/// What the inbound fixes are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InboundEncoding {
+    /// navd's `GnssFix_v1` bytes on `key`.
+    Native,
+    /// ROS 2 `sensor_msgs/msg/NavSatFix` (CDR) on the rmw_zenoh key of `topic` (domain and
+    /// namespace from `[ros2]`).
+    Ros2,
+}
+
 /// `[gnss_in]`: fixes from another computer, republished to `<prefix>/gnss`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GnssInSection {
     /// Subscribe and republish. Default false.
     pub enabled: bool,
-    /// The Zenoh key (expression) the fixes arrive on. Default `<key_prefix>/gnss_in`.
+    /// `"native"` (default) or `"ros2"`.
+    pub encoding: InboundEncoding,
+    /// The Zenoh key (expression) the native fixes arrive on. Default `<key_prefix>/gnss_in`.
+    /// Not with `encoding = "ros2"` (the key is the topic's).
     pub key: Option<String>,
+    /// The ROS 2 topic of the `NavSatFix` messages (`encoding = "ros2"`); a relative name
+    /// resolves in `[ros2] namespace`. Default `/fix`.
+    pub topic: String,
     /// `"gps_time"` (default) or `"arrival"`.
     pub clock: InboundClock,
     /// Subtracted from the arrival time when a fix is stamped at arrival (s): the receiver's
@@ -188,11 +216,193 @@ impl Default for GnssInSection {
     fn default() -> Self {
         Self {
             enabled: false,
+            encoding: InboundEncoding::Native,
             key: None,
+            topic: "/fix".into(),
             clock: InboundClock::GpsTime,
             latency_s: 0.0,
             max_offset_s: 10.0,
         }
+    }
+}
+
+/// `[ros2.fix]`, `[ros2.odom]`, `[ros2.imu]`, `[ros2.diagnostics]`: one ROS 2 topic.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ros2TopicSection {
+    /// Publish this topic (when `[ros2] enabled`). Default true.
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Decimation, as the native outputs': the messages whose `seq` is a multiple of `every`.
+    /// 1..=1000000. Default 1.
+    #[serde(default = "one")]
+    pub every: u64,
+    /// The topic name; a relative name resolves in `[ros2] namespace`.
+    #[serde(default)]
+    pub topic: Option<String>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn one() -> u64 {
+    1
+}
+
+impl Ros2TopicSection {
+    fn with_topic(topic: &str) -> Self {
+        Self {
+            enabled: true,
+            every: 1,
+            topic: Some(topic.into()),
+        }
+    }
+
+    /// The topic as configured (relative or absolute).
+    pub fn topic(&self) -> &str {
+        self.topic.as_deref().unwrap_or_default()
+    }
+}
+
+/// `[ros2]`: navd's solution and status as ROS 2 topics under rmw_zenoh's conventions.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ros2Section {
+    /// Publish the ROS 2 topics. Default false.
+    pub enabled: bool,
+    /// ROS domain id (`ROS_DOMAIN_ID` of the ROS 2 side). 0..=232. Default 0.
+    pub domain_id: u32,
+    /// The node's namespace: `""` (default) is the root, else `/a/b`.
+    pub namespace: String,
+    /// The node's name. Default `navd_bridge`.
+    pub node_name: String,
+    /// The security enclave in the liveliness tokens: `""` (default) is `/`.
+    pub enclave: String,
+    /// Frame of the odometry's pose (REP-105: `odom`, or `map`). Default `odom`.
+    pub world_frame: String,
+    /// The vehicle body: the odometry's child frame and the fix's frame. Default `base_link`.
+    pub body_frame: String,
+    /// The `Imu` message's frame. Default `base_link` (navd's body frame is the IMU's).
+    pub imu_frame: String,
+    /// GPS - UTC (s) for `header.stamp`. 0..=60. Default 18.
+    pub leap_seconds: i32,
+    /// `hardware_id` of the diagnostics. Default `navd`.
+    pub hardware_id: String,
+    /// The odometry frame's origin: latitude (deg). With `anchor_lon_deg` and `anchor_h_m`
+    /// (all three or none); none: the first aligned position, kept in `anchor_file`.
+    pub anchor_lat_deg: Option<f64>,
+    /// Longitude (deg) of the origin.
+    pub anchor_lon_deg: Option<f64>,
+    /// Height above the ellipsoid (m) of the origin.
+    pub anchor_h_m: Option<f64>,
+    /// Where the first aligned position is kept (TOML), so that a restarted bridge reuses it.
+    /// Default `$STATE_DIRECTORY/odom_anchor.toml` (systemd's `StateDirectory=`), else
+    /// `/var/lib/navd-bridge/odom_anchor.toml`.
+    pub anchor_file: Option<PathBuf>,
+    /// `[ros2.fix]`: `sensor_msgs/msg/NavSatFix`, default topic `navd/fix`.
+    pub fix: Ros2TopicSection,
+    /// `[ros2.odom]`: `nav_msgs/msg/Odometry`, default topic `navd/odom`.
+    pub odom: Ros2TopicSection,
+    /// `[ros2.imu]`: `sensor_msgs/msg/Imu`, default topic `navd/imu`.
+    pub imu: Ros2TopicSection,
+    /// `[ros2.diagnostics]`: `diagnostic_msgs/msg/DiagnosticArray` of the status, default
+    /// topic `/diagnostics`.
+    pub diagnostics: Ros2TopicSection,
+}
+
+impl Default for Ros2Section {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            domain_id: 0,
+            namespace: String::new(),
+            node_name: "navd_bridge".into(),
+            enclave: String::new(),
+            world_frame: "odom".into(),
+            body_frame: "base_link".into(),
+            imu_frame: "base_link".into(),
+            leap_seconds: crate::ros2::convert::LEAP_SECONDS,
+            hardware_id: "navd".into(),
+            anchor_lat_deg: None,
+            anchor_lon_deg: None,
+            anchor_h_m: None,
+            anchor_file: None,
+            fix: Ros2TopicSection::with_topic("navd/fix"),
+            odom: Ros2TopicSection::with_topic("navd/odom"),
+            imu: Ros2TopicSection::with_topic("navd/imu"),
+            diagnostics: Ros2TopicSection::with_topic("/diagnostics"),
+        }
+    }
+}
+
+impl Ros2Section {
+    /// The namespace as ROS writes it (`/` for the root).
+    pub fn namespace(&self) -> &str {
+        if self.namespace.is_empty() {
+            "/"
+        } else {
+            &self.namespace
+        }
+    }
+
+    /// The enclave as ROS writes it (`/` by default).
+    pub fn enclave(&self) -> &str {
+        if self.enclave.is_empty() {
+            "/"
+        } else {
+            &self.enclave
+        }
+    }
+
+    /// The frame ids.
+    pub fn frames(&self) -> crate::ros2::convert::FrameIds {
+        crate::ros2::convert::FrameIds {
+            world: self.world_frame.clone(),
+            body: self.body_frame.clone(),
+            imu: self.imu_frame.clone(),
+        }
+    }
+
+    /// The configured anchor (degrees and metres), if any.
+    pub fn configured_anchor(&self) -> Option<crate::earth::Geodetic> {
+        match (self.anchor_lat_deg, self.anchor_lon_deg, self.anchor_h_m) {
+            (Some(lat), Some(lon), Some(h)) => {
+                Some(crate::earth::Geodetic::from_degrees(lat, lon, h))
+            }
+            _ => None,
+        }
+    }
+
+    /// The anchor file: `anchor_file`, else in the state directory (`$STATE_DIRECTORY`, the
+    /// first one if systemd gives several, else [`DEFAULT_STATE_DIR`]).
+    pub fn anchor_path(&self) -> PathBuf {
+        if let Some(p) = &self.anchor_file {
+            return p.clone();
+        }
+        let dir = std::env::var("STATE_DIRECTORY")
+            .ok()
+            .and_then(|v| v.split(':').next().map(str::to_owned))
+            .filter(|d| !d.is_empty())
+            .unwrap_or_else(|| DEFAULT_STATE_DIR.to_owned());
+        Path::new(&dir).join(ANCHOR_FILE_NAME)
+    }
+
+    /// The topic sections with their names in the file and their message types.
+    pub fn topics(&self) -> [(&'static str, &Ros2TopicSection, &'static str); 4] {
+        use crate::ros2::msg::{DiagnosticArray, Imu, NavSatFix, Odometry, RosMessage};
+        [
+            ("fix", &self.fix, NavSatFix::TYPE_NAME),
+            ("odom", &self.odom, Odometry::TYPE_NAME),
+            ("imu", &self.imu, Imu::TYPE_NAME),
+            ("diagnostics", &self.diagnostics, DiagnosticArray::TYPE_NAME),
+        ]
+    }
+
+    /// The fully qualified name of a topic of this node.
+    pub fn fq_topic(&self, topic: &str) -> String {
+        crate::ros2::rmw_zenoh::fully_qualified_topic(self.namespace(), topic)
+            .unwrap_or_else(|_| topic.to_owned())
     }
 }
 
@@ -211,6 +421,8 @@ pub struct BridgeConfig {
     pub status: OutputSection,
     /// `[gnss_in]` (with `key` set).
     pub gnss_in: GnssInSection,
+    /// `[ros2]`.
+    pub ros2: Ros2Section,
 }
 
 impl BridgeConfig {
@@ -235,6 +447,30 @@ impl BridgeConfig {
         let solution: OutputSection = section(&table("solution")?, "solution", text, file)?;
         let status: OutputSection = section(&table("status")?, "status", text, file)?;
         let mut gnss_in: GnssInSection = section(&table("gnss_in")?, "gnss_in", text, file)?;
+        let mut ros2_t = table("ros2")?;
+        let mut ros2_topics = Vec::new();
+        for name in ["fix", "odom", "imu", "diagnostics"] {
+            ros2_topics.push(take_table(&mut ros2_t, "ros2", name, text, file)?);
+        }
+        let mut ros2: Ros2Section = section(&ros2_t, "ros2", text, file)?;
+        for (name, t) in ["fix", "odom", "imu", "diagnostics"]
+            .into_iter()
+            .zip(ros2_topics)
+        {
+            let Some(t) = t else { continue };
+            let path = format!("ros2.{name}");
+            let mut s: Ros2TopicSection = section(&t, &path, text, file)?;
+            let slot = match name {
+                "fix" => &mut ros2.fix,
+                "odom" => &mut ros2.odom,
+                "imu" => &mut ros2.imu,
+                _ => &mut ros2.diagnostics,
+            };
+            if s.topic.is_none() {
+                s.topic = slot.topic.clone();
+            }
+            *slot = s;
+        }
         let err = |key: &str, reason: String| ConfigFileError::at(text, file, key, reason);
 
         ipc.validate().map_err(|m| err("ipc", m))?;
@@ -302,11 +538,36 @@ impl BridgeConfig {
                 format!("{} is not within (0, 3600] s", gnss_in.max_offset_s),
             ));
         }
-        let key = gnss_in
-            .key
-            .clone()
-            .unwrap_or_else(|| format!("{key_prefix}/gnss_in"));
-        check_key(&key).map_err(|m| err("gnss_in.key", m))?;
+        check_ros2(&ros2).map_err(|(k, m)| err(&k, m))?;
+        let key = match gnss_in.encoding {
+            InboundEncoding::Native => gnss_in
+                .key
+                .clone()
+                .unwrap_or_else(|| format!("{key_prefix}/gnss_in")),
+            InboundEncoding::Ros2 => {
+                if gnss_in.key.is_some() {
+                    return Err(err(
+                        "gnss_in.key",
+                        "with encoding \"ros2\" the key is the topic's: set `topic`".into(),
+                    ));
+                }
+                let fq = rmw_zenoh::fully_qualified_topic(ros2.namespace(), &gnss_in.topic)
+                    .map_err(|e| err("gnss_in.topic", e.to_string()))?;
+                if ros2.enabled && ros2.fix.enabled && fq == ros2.fq_topic(ros2.fix.topic()) {
+                    return Err(err(
+                        "gnss_in.topic",
+                        format!("`{fq}` is the topic of [ros2.fix], which the bridge publishes"),
+                    ));
+                }
+                let ty = rmw_zenoh::TypeInfo::of::<crate::ros2::msg::NavSatFix>()
+                    .map_err(|e| err("gnss_in.topic", e.to_string()))?;
+                rmw_zenoh::topic_key_expr(ros2.domain_id, &fq, &ty)
+                    .map_err(|e| err("gnss_in.topic", e.to_string()))?
+            }
+        };
+        if gnss_in.encoding == InboundEncoding::Native {
+            check_key(&key).map_err(|m| err("gnss_in.key", m))?;
+        }
         let own = [
             format!("{key_prefix}/solution"),
             format!("{key_prefix}/status"),
@@ -327,6 +588,7 @@ impl BridgeConfig {
             solution,
             status,
             gnss_in,
+            ros2,
         };
         // What only Zenoh can tell (a key it does not accept, a JSON5 file it cannot read).
         cfg.zenoh_config().map_err(|(key, m)| err(key, m))?;
@@ -493,16 +755,158 @@ impl BridgeConfig {
                 self.bridge.status_period_s
             );
         }
+        if self.ros2.enabled {
+            let r = &self.ros2;
+            let topics: Vec<String> = r
+                .topics()
+                .iter()
+                .filter(|(_, t, _)| t.enabled)
+                .map(|(_, t, ty)| format!("{} ({ty}) every {}", r.fq_topic(t.topic()), t.every))
+                .collect();
+            let anchor = match r.configured_anchor() {
+                Some(a) => format!(
+                    "anchor {:.9} deg, {:.9} deg, {} m (configured)",
+                    a.lat.to_degrees(),
+                    a.lon.to_degrees(),
+                    a.h
+                ),
+                None => format!(
+                    "anchor the first aligned position, kept in (and read back from) {}",
+                    r.anchor_path().display()
+                ),
+            };
+            s += &format!(
+                "; ROS 2 (rmw_zenoh) node {} domain {}: {}; frames {}/{}/{}; {anchor}",
+                crate::ros2::rmw_zenoh::NodeEntity::new(
+                    r.domain_id,
+                    "0",
+                    0,
+                    r.namespace(),
+                    &r.node_name
+                )
+                .map(|n| n.fully_qualified_name())
+                .unwrap_or_default(),
+                r.domain_id,
+                if topics.is_empty() {
+                    "no topics".to_owned()
+                } else {
+                    topics.join(", ")
+                },
+                r.world_frame,
+                r.body_frame,
+                r.imu_frame,
+            );
+        }
         if self.gnss_in.enabled {
             s += &format!(
-                "; Zenoh `{}` -> iceoryx2 `{}/gnss` (clock {:?})",
+                "; Zenoh `{}` ({}) -> iceoryx2 `{}/gnss` (clock {:?})",
                 self.gnss_in_key(),
+                match self.gnss_in.encoding {
+                    InboundEncoding::Native => "navd::GnssFix_v1".to_owned(),
+                    InboundEncoding::Ros2 => format!(
+                        "ROS 2 {} sensor_msgs/msg/NavSatFix",
+                        self.ros2.fq_topic(&self.gnss_in.topic)
+                    ),
+                },
                 self.ipc.prefix,
                 self.gnss_in.clock
             );
         }
         s
     }
+}
+
+/// The checks of `[ros2]`: on error the dotted key and the reason.
+fn check_ros2(r: &Ros2Section) -> Result<(), (String, String)> {
+    let bad = |k: &str, m: String| Err((format!("ros2.{k}"), m));
+    if r.domain_id > 232 {
+        return bad(
+            "domain_id",
+            format!("{} is not within 0..=232", r.domain_id),
+        );
+    }
+    if !r.namespace.is_empty()
+        && let Err(e) = rmw_zenoh::validate_namespace(&r.namespace)
+    {
+        return bad("namespace", format!("{e} (\"\" is the root)"));
+    }
+    if let Err(e) = rmw_zenoh::validate_node_name(&r.node_name) {
+        return bad("node_name", e.to_string());
+    }
+    if !r.enclave.is_empty()
+        && let Err(e) = rmw_zenoh::validate_namespace(&r.enclave)
+    {
+        return bad("enclave", format!("{e} (\"\" is the default enclave `/`)"));
+    }
+    for (k, id) in [
+        ("world_frame", &r.world_frame),
+        ("body_frame", &r.body_frame),
+        ("imu_frame", &r.imu_frame),
+    ] {
+        if let Err(e) = crate::ros2::convert::validate_frame_id(id) {
+            return bad(k, e.to_string());
+        }
+    }
+    if !(0..=60).contains(&r.leap_seconds) {
+        return bad(
+            "leap_seconds",
+            format!("{} is not within 0..=60 s", r.leap_seconds),
+        );
+    }
+    if r.hardware_id.contains('\0') {
+        return bad("hardware_id", "contains a NUL character".into());
+    }
+    let anchor = [
+        ("anchor_lat_deg", r.anchor_lat_deg, -90.0, 90.0),
+        ("anchor_lon_deg", r.anchor_lon_deg, -180.0, 180.0),
+        ("anchor_h_m", r.anchor_h_m, -1000.0, 100_000.0),
+    ];
+    let given = anchor.iter().filter(|a| a.1.is_some()).count();
+    if given != 0 && given != 3 {
+        let missing = anchor.iter().find(|a| a.1.is_none()).map(|a| a.0);
+        return bad(
+            anchor
+                .iter()
+                .find(|a| a.1.is_some())
+                .map(|a| a.0)
+                .unwrap_or("anchor_lat_deg"),
+            format!(
+                "the anchor needs anchor_lat_deg, anchor_lon_deg and anchor_h_m together \
+                 ({} is missing)",
+                missing.unwrap_or_default()
+            ),
+        );
+    }
+    for (k, v, lo, hi) in anchor {
+        if let Some(v) = v
+            && !(v.is_finite() && (lo..=hi).contains(&v))
+        {
+            return bad(k, format!("{v} is not within {lo}..={hi}"));
+        }
+    }
+    let mut seen: Vec<(String, &str)> = Vec::new();
+    for (name, t, _) in r.topics() {
+        if !(1..=1_000_000).contains(&t.every) {
+            return bad(
+                &format!("{name}.every"),
+                format!("{} is not within 1..=1000000", t.every),
+            );
+        }
+        let fq = match rmw_zenoh::fully_qualified_topic(r.namespace(), t.topic()) {
+            Ok(fq) => fq,
+            Err(e) => return bad(&format!("{name}.topic"), e.to_string()),
+        };
+        if t.enabled {
+            if let Some((_, other)) = seen.iter().find(|(f, _)| *f == fq) {
+                return bad(
+                    &format!("{name}.topic"),
+                    format!("`{fq}` is also the topic of [ros2.{other}]"),
+                );
+            }
+            seen.push((fq, name));
+        }
+    }
+    Ok(())
 }
 
 /// A Zenoh endpoint (`<protocol>/<address>[?metadata][#config]`) with a protocol this build
@@ -619,6 +1023,122 @@ mod tests {
             (
                 "[bridge]\nstatus_period_s = 0.0\n",
                 "b.toml:2: bridge.status_period_s",
+            ),
+        ] {
+            let e = parse(text).unwrap_err();
+            assert!(
+                e.starts_with(start),
+                "{text:?}:\n{e}\ndoes not start with\n{start}"
+            );
+        }
+    }
+
+    #[test]
+    fn ros2_is_off_by_default_and_its_keys_are_read() {
+        let c = parse("").unwrap();
+        assert!(!c.ros2.enabled);
+        assert_eq!(c.ros2.namespace(), "/");
+        assert_eq!(c.ros2.fq_topic(c.ros2.fix.topic()), "/navd/fix");
+        assert_eq!(c.ros2.fq_topic(c.ros2.diagnostics.topic()), "/diagnostics");
+        assert_eq!(c.ros2.leap_seconds, 18);
+        assert!(c.ros2.configured_anchor().is_none());
+        let c = parse(
+            "[ros2]\nenabled = true\ndomain_id = 7\nnamespace = \"/car\"\n\
+             world_frame = \"map\"\nanchor_file = \"/tmp/a.toml\"\n\
+             anchor_lat_deg = 48.1\nanchor_lon_deg = 11.5\nanchor_h_m = 500.0\n\
+             [ros2.odom]\nevery = 10\n[ros2.imu]\nenabled = false\n\
+             [ros2.fix]\ntopic = \"/gps/filtered\"\n",
+        )
+        .unwrap();
+        let r = &c.ros2;
+        assert_eq!(r.domain_id, 7);
+        assert_eq!(r.fq_topic(r.odom.topic()), "/car/navd/odom");
+        assert_eq!(r.odom.every, 10);
+        assert!(r.odom.enabled && !r.imu.enabled);
+        assert_eq!(r.fq_topic(r.fix.topic()), "/gps/filtered");
+        assert_eq!(r.frames().world, "map");
+        assert_eq!(r.anchor_path(), PathBuf::from("/tmp/a.toml"));
+        assert!((r.configured_anchor().unwrap().lat.to_degrees() - 48.1).abs() < 1e-12);
+        assert!(
+            c.summary()
+                .contains("/car/navd/odom (nav_msgs/msg/Odometry) every 10")
+        );
+        // Inbound NavSatFix on the rmw_zenoh key of its topic.
+        let c = parse(
+            "[ros2]\ndomain_id = 3\n[gnss_in]\nenabled = true\nencoding = \"ros2\"\n\
+             topic = \"/gnss/fix\"\n",
+        )
+        .unwrap();
+        assert!(
+            c.gnss_in_key()
+                .starts_with("3/gnss/fix/sensor_msgs::msg::dds_::NavSatFix_/RIHS01_6222")
+        );
+    }
+
+    #[test]
+    fn ros2_errors_name_the_file_line_and_key() {
+        for (text, start) in [
+            (
+                "[ros2]\nenabled = true\nfix = 1\n",
+                "b.toml:3: ros2.fix: must be a table",
+            ),
+            (
+                "[ros2]\ndomian_id = 1\n",
+                "b.toml:2: ros2.domian_id: unknown field",
+            ),
+            (
+                "[ros2]\n\ndomain_id = 233\n",
+                "b.toml:3: ros2.domain_id: 233 is not within",
+            ),
+            ("[ros2]\nnamespace = \"car\"\n", "b.toml:2: ros2.namespace:"),
+            (
+                "[ros2]\nnode_name = \"navd-bridge\"\n",
+                "b.toml:2: ros2.node_name:",
+            ),
+            (
+                "[ros2]\nworld_frame = \"/map\"\n",
+                "b.toml:2: ros2.world_frame:",
+            ),
+            (
+                "[ros2]\nleap_seconds = -1\n",
+                "b.toml:2: ros2.leap_seconds:",
+            ),
+            (
+                "[ros2]\nanchor_lat_deg = 48.0\n",
+                "b.toml:2: ros2.anchor_lat_deg: the anchor needs",
+            ),
+            (
+                "[ros2]\nanchor_lat_deg = 91.0\nanchor_lon_deg = 0.0\nanchor_h_m = 0.0\n",
+                "b.toml:2: ros2.anchor_lat_deg: 91 is not within",
+            ),
+            (
+                "[ros2.odom]\nevery = 0\n",
+                "b.toml:2: ros2.odom.every: 0 is not within",
+            ),
+            (
+                "[ros2.imu]\nrate = 5\n",
+                "b.toml:2: ros2.imu.rate: unknown field",
+            ),
+            (
+                "[ros2.imu]\ntopic = \"na-vd\"\n",
+                "b.toml:2: ros2.imu.topic:",
+            ),
+            (
+                "[ros2.imu]\ntopic = \"/navd/fix\"\n",
+                "b.toml:2: ros2.imu.topic: `/navd/fix` is also the topic of [ros2.fix]",
+            ),
+            (
+                "[gnss_in]\nencoding = \"ros2\"\nkey = \"a/b\"\n",
+                "b.toml:3: gnss_in.key: with encoding \"ros2\"",
+            ),
+            (
+                "[gnss_in]\nencoding = \"cdr\"\n",
+                "b.toml:2: gnss_in.encoding: unknown variant",
+            ),
+            (
+                "[ros2]\nenabled = true\n[gnss_in]\nenabled = true\nencoding = \"ros2\"\n\
+                 topic = \"navd/fix\"\n",
+                "b.toml:6: gnss_in.topic: `/navd/fix` is the topic of [ros2.fix]",
             ),
         ] {
             let e = parse(text).unwrap_err();

@@ -19,6 +19,17 @@
 //!   time, is stamped as with `arrival` (counted, `stamped_at_arrival`).
 //! - `arrival`: the bridge's `CLOCK_MONOTONIC` when the sample arrived minus `latency_s`.
 //!
+//! With `encoding = "ros2"` the samples are ROS 2 `sensor_msgs/msg/NavSatFix` messages (CDR,
+//! as a ROS 2 GNSS driver publishes them through rmw_zenoh) on the topic's rmw_zenoh key,
+//! decoded with [`crate::ros2::msg`] and turned into a `GnssFix_v1` ([`navsatfix_to_fix`]):
+//! degrees to radians, `altitude` as the ellipsoidal height, the ENU covariance's diagonal
+//! (m^2) to north, east, down sigmas, `header.stamp` (UTC) plus the leap seconds as the GPS
+//! time (a zero stamp: no GPS time), `status` to the fix class (`STATUS_FIX` single,
+//! `SBAS`/`GBAS` differential), no velocity, the sequence number of the rmw_zenoh attachment
+//! (when there is one). A message that does not decode, a status below `STATUS_FIX` (no fix,
+//! unknown) and an unknown covariance are rejected and counted like the native ones; then
+//! the same checks and the same stamping as a native fix.
+//!
 //! The receiving end is a ring of 16 samples (Zenoh's `RingChannel`: a sender that floods the
 //! key loses its oldest samples, it never slows Zenoh's receiving thread).
 
@@ -28,11 +39,12 @@ use std::time::Duration;
 
 use serde::Serialize;
 
-use super::config::InboundClock;
+use super::config::{InboundClock, InboundEncoding};
 use super::wire::Wire;
 use crate::daemon::clock::monotonic_ns;
 use crate::daemon::ratelog::LogLimiter;
 use crate::ipc::abi::{GnssFixMsg, LAYOUT_VERSION, NavSolution};
+use crate::ros2::msg::{NavSatFix, NavSatStatus};
 
 /// Seconds in a GPS week.
 const WEEK_S: f64 = 604_800.0;
@@ -58,6 +70,12 @@ pub enum Reject {
     /// Its GPS time is too far from now.
     #[error("its GPS time is {0:.3} s from now (more than max_offset_s)")]
     Time(f64),
+    /// Not a ROS 2 `NavSatFix` (CDR).
+    #[error("not a sensor_msgs/msg/NavSatFix: {0}")]
+    Cdr(String),
+    /// A `NavSatFix` whose status says there is no fix (or does not say).
+    #[error("NavSatFix status {0} (no fix)")]
+    NoFix(i8),
 }
 
 /// The GPS time of a solution and its `t_imu_ns`, with the bridge's time of its arrival.
@@ -96,6 +114,72 @@ pub fn decode_fix(bytes: &[u8], encoding: &str) -> Result<GnssFixMsg, Reject> {
         return Err(Reject::Encoding(encoding.to_owned()));
     }
     let m = GnssFixMsg::from_bytes(bytes).ok_or(Reject::Size(bytes.len()))?;
+    check_fix(m)
+}
+
+/// GPS seconds (week, time of week) of a UTC stamp, `None` for a zero stamp or one before
+/// the GPS epoch.
+pub fn gps_of_utc(sec: i32, nanosec: u32, leap_seconds: i32) -> Option<(i32, f64)> {
+    if sec == 0 && nanosec == 0 {
+        return None;
+    }
+    let ns = (i128::from(sec) - i128::from(crate::ros2::convert::GPS_EPOCH_UNIX_S)
+        + i128::from(leap_seconds))
+        * 1_000_000_000
+        + i128::from(nanosec);
+    if ns < 0 {
+        return None;
+    }
+    let week_ns = WEEK_S as i128 * 1_000_000_000;
+    let week = i32::try_from(ns / week_ns).ok()?;
+    Some((week, (ns % week_ns) as f64 * 1e-9))
+}
+
+/// The `GnssFix_v1` of a ROS 2 `NavSatFix` payload (CDR with its encapsulation header);
+/// `seq` is the driver's sequence number (the rmw_zenoh attachment's), `t_meas_ns` is left 0
+/// (the caller stamps it).
+pub fn navsatfix_to_fix(payload: &[u8], seq: u64, leap_seconds: i32) -> Result<GnssFixMsg, Reject> {
+    let m: NavSatFix = crate::ros2::msg::decode(payload).map_err(|e| Reject::Cdr(e.to_string()))?;
+    if m.status.status < NavSatStatus::STATUS_FIX {
+        return Err(Reject::NoFix(m.status.status));
+    }
+    if m.position_covariance_type == NavSatFix::COVARIANCE_TYPE_UNKNOWN {
+        return Err(Reject::Value(
+            "position_covariance_type UNKNOWN: navd needs the position's sigmas".into(),
+        ));
+    }
+    let c = &m.position_covariance;
+    let sigma = |v: f64| if v > 0.0 { v.sqrt() } else { v };
+    let (gps_week, gps_tow_s) =
+        gps_of_utc(m.header.stamp.sec, m.header.stamp.nanosec, leap_seconds)
+            .unwrap_or((-1, f64::NAN));
+    let fix_quality = match m.status.status {
+        NavSatStatus::STATUS_FIX => 1,
+        _ => 2,
+    };
+    check_fix(GnssFixMsg {
+        layout_version: LAYOUT_VERSION,
+        has_velocity: 0,
+        seq,
+        t_meas_ns: 0,
+        t_send_ns: 0,
+        gps_week,
+        fix_quality,
+        gps_tow_s,
+        lat_rad: m.latitude.to_radians(),
+        lon_rad: m.longitude.to_radians(),
+        h_m: m.altitude,
+        // ENU rows: E, N, U; navd's sigmas are N, E, D.
+        sigma_pos_n_m: [sigma(c[4]), sigma(c[0]), sigma(c[8])],
+        v_n_mps: [0.0; 3],
+        sigma_v_n_mps: [0.0; 3],
+        num_satellites: 0,
+        reserved0: 0,
+    })
+}
+
+/// The checks of a fix's values.
+fn check_fix(m: GnssFixMsg) -> Result<GnssFixMsg, Reject> {
     if m.layout_version != LAYOUT_VERSION {
         return Err(Reject::LayoutVersion(m.layout_version));
     }
@@ -192,6 +276,10 @@ pub struct GnssInCounters {
     pub rejected_value: AtomicU64,
     /// Rejected: the GPS time too far from now.
     pub rejected_time: AtomicU64,
+    /// Rejected: not a ROS 2 `NavSatFix`.
+    pub rejected_decode: AtomicU64,
+    /// Rejected: a `NavSatFix` without a fix.
+    pub rejected_no_fix: AtomicU64,
     /// The iceoryx2 publish failed.
     pub publish_errors: AtomicU64,
 }
@@ -220,6 +308,10 @@ pub struct GnssInSnapshot {
     /// See [`GnssInCounters`].
     pub rejected_time: u64,
     /// See [`GnssInCounters`].
+    pub rejected_decode: u64,
+    /// See [`GnssInCounters`].
+    pub rejected_no_fix: u64,
+    /// See [`GnssInCounters`].
     pub publish_errors: u64,
 }
 
@@ -238,13 +330,17 @@ impl GnssInCounters {
             rejected_layout: g(&self.rejected_layout),
             rejected_value: g(&self.rejected_value),
             rejected_time: g(&self.rejected_time),
+            rejected_decode: g(&self.rejected_decode),
+            rejected_no_fix: g(&self.rejected_no_fix),
             publish_errors: g(&self.publish_errors),
         };
         s.rejected = s.rejected_size
             + s.rejected_encoding
             + s.rejected_layout
             + s.rejected_value
-            + s.rejected_time;
+            + s.rejected_time
+            + s.rejected_decode
+            + s.rejected_no_fix;
         s
     }
 
@@ -255,6 +351,8 @@ impl GnssInCounters {
             Reject::LayoutVersion(_) | Reject::HasVelocity(_) => &self.rejected_layout,
             Reject::Value(_) => &self.rejected_value,
             Reject::Time(_) => &self.rejected_time,
+            Reject::Cdr(_) => &self.rejected_decode,
+            Reject::NoFix(_) => &self.rejected_no_fix,
         };
         c.fetch_add(1, Ordering::Relaxed);
     }
@@ -264,6 +362,10 @@ impl GnssInCounters {
 pub struct GnssInParams {
     /// The Zenoh key.
     pub key: String,
+    /// Native `GnssFix_v1` or ROS 2 `NavSatFix`.
+    pub encoding: InboundEncoding,
+    /// GPS - UTC (s), for the `NavSatFix` stamps.
+    pub leap_seconds: i32,
     /// The clock.
     pub clock: InboundClock,
     /// `latency_s`.
@@ -284,6 +386,7 @@ pub fn run(
     stop: &AtomicBool,
     ready: &AtomicBool,
 ) -> Result<(), super::BridgeError> {
+    use crate::ros2::rmw_zenoh::Attachment;
     use zenoh::Wait;
     let node = crate::ipc::NavdNode::new(settings, "navd-bridge-gnss")?;
     let publisher = crate::ipc::GnssPublisher::new(&node)?;
@@ -318,7 +421,18 @@ pub fn run(
         let bytes = sample.payload().to_bytes();
         let encoding = sample.encoding().to_string();
         let a = *anchor.lock().unwrap_or_else(|p| p.into_inner());
-        let checked = decode_fix(&bytes, &encoding).and_then(|fix| {
+        let decoded = match params.encoding {
+            InboundEncoding::Native => decode_fix(&bytes, &encoding),
+            InboundEncoding::Ros2 => {
+                let seq = sample
+                    .attachment()
+                    .and_then(|a| Attachment::from_bytes(&a.to_bytes()).ok())
+                    .map(|a| a.sequence_number as u64)
+                    .unwrap_or_else(|| counters.received.load(Ordering::Relaxed));
+                navsatfix_to_fix(&bytes, seq, params.leap_seconds)
+            }
+        };
+        let checked = decoded.and_then(|fix| {
             restamp(
                 &fix,
                 params.clock,

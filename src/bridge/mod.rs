@@ -10,12 +10,16 @@
 //! - [`config`]: the TOML file (`config/navd-bridge.toml`).
 //! - [`wire`]: the native encoding (the ABI bytes, the type name, the attachment).
 //! - [`outbound`]: encoders, decimation, publishers, the input's sequence tracking.
-//! - [`gnss_in`]: inbound GNSS fixes from Zenoh to `<prefix>/gnss`.
+//! - [`ros2_out`]: the ROS 2 topics (rmw_zenoh conventions): the node's liveliness tokens,
+//!   the encoders of `NavSatFix`, `Odometry`, `Imu`, `DiagnosticArray`, the odometry anchor.
+//! - [`gnss_in`]: inbound GNSS fixes (native or ROS 2 `NavSatFix`) from Zenoh to
+//!   `<prefix>/gnss`.
 //! - [`run`]: the process: Zenoh session, the loops, the bridge's status, systemd.
 
 pub mod config;
 pub mod gnss_in;
 pub mod outbound;
+pub mod ros2_out;
 pub mod run;
 pub mod wire;
 

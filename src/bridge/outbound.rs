@@ -2,8 +2,8 @@
 //! publisher, counters) and the encoders that make a sample of a message.
 //!
 //! An output is an [`Encoder`] (what a message becomes on one key) with its decimation and
-//! its Zenoh publisher. The native outputs are [`NativeEncoder`]s; another encoding (ROS 2
-//! messages, say) is another `Encoder` of the same message, in the same list.
+//! its Zenoh publisher. The native outputs are [`NativeEncoder`]s; the ROS 2 topics
+//! ([`super::ros2_out`]) are other `Encoder`s of the same messages, in the same lists.
 //!
 //! Nothing here waits on the network: the publishers use Zenoh's congestion control `Drop`
 //! (a full transmission queue drops the sample instead of blocking the put), and a sample is
@@ -25,14 +25,27 @@ pub struct Encoded {
     pub payload: Vec<u8>,
     /// The attachment, if the encoding has one.
     pub attachment: Option<Vec<u8>>,
+    /// The message was stamped with the bridge's clock (it had no time of its own).
+    pub stamped_by_bridge: bool,
 }
 
 /// What a message of type `T` becomes on one Zenoh key.
 pub trait Encoder<T>: Send {
     /// The key expression it publishes on.
     fn key(&self) -> &str;
-    /// The Zenoh encoding of its samples.
+    /// The Zenoh encoding of its samples (empty: Zenoh's default).
     fn encoding(&self) -> String;
+    /// The ROS 2 topic, for a ROS 2 encoder.
+    fn ros2_topic(&self) -> Option<&str> {
+        None
+    }
+    /// Put each sample in a Zenoh batch of its own, at once (`express`). The ROS 2 encoders
+    /// say no: the three or four messages of one solution then share a batch when they are
+    /// put while the link is busy, instead of taking one of Zenoh's (two, by default) batches
+    /// each and being dropped when those are all in flight.
+    fn express(&self) -> bool {
+        true
+    }
     /// The sample of `msg`, the `out_seq`-th put on this key since the start (`None`: nothing
     /// to publish for this message).
     fn encode(&mut self, msg: &T, out_seq: u64, every: u64) -> Option<Encoded>;
@@ -68,6 +81,7 @@ impl<T: Wire> Encoder<T> for NativeEncoder {
         Some(Encoded {
             payload: msg.as_bytes().to_vec(),
             attachment: Some(a.to_bytes().to_vec()),
+            stamped_by_bridge: false,
         })
     }
 }
@@ -110,14 +124,19 @@ impl InputTracker {
 pub struct OutputCounters {
     /// The key.
     pub key: String,
+    /// The ROS 2 topic (`null` for a native output).
+    pub ros2_topic: Option<String>,
     /// Its decimation.
     pub every: u64,
     /// Samples put.
     pub published: u64,
     /// Puts Zenoh refused (counted, logged, the sample is lost).
     pub put_errors: u64,
-    /// Messages the encoder had nothing for.
+    /// Messages the encoder had nothing for (a ROS 2 odometry before navd knows the heading).
     pub not_encoded: u64,
+    /// Samples whose time is the bridge's clock (a ROS 2 message of a solution without GPS
+    /// time; every diagnostics message).
+    pub stamped_by_bridge: u64,
 }
 
 /// An encoder with its decimation and Zenoh publisher.
@@ -130,24 +149,30 @@ pub struct Output<T> {
 }
 
 impl<T> Output<T> {
-    /// Declares the publisher of `encoder`'s key on `session` (congestion control `Drop`,
-    /// express: a sample is not held back to fill a batch).
+    /// Declares the publisher of `encoder`'s key on `session` (congestion control `Drop`;
+    /// express, a sample is not held back to fill a batch, unless the encoder says not). An
+    /// empty encoding leaves Zenoh's default (as rmw_zenoh's publishers do).
     pub fn new(
         session: &zenoh::Session,
         encoder: Box<dyn Encoder<T>>,
         every: u64,
     ) -> Result<Self, zenoh::Error> {
         let key = encoder.key().to_owned();
-        let publisher = session
+        let ros2_topic = encoder.ros2_topic().map(str::to_owned);
+        let mut builder = session
             .declare_publisher(key.clone())
             .congestion_control(CongestionControl::Drop)
-            .express(true)
-            .encoding(Encoding::from(encoder.encoding()))
-            .wait()?;
+            .express(encoder.express());
+        let encoding = encoder.encoding();
+        if !encoding.is_empty() {
+            builder = builder.encoding(Encoding::from(encoding));
+        }
+        let publisher = builder.wait()?;
         Ok(Self {
             encoder,
             publisher,
             counters: OutputCounters {
+                ros2_topic,
                 key,
                 every,
                 ..OutputCounters::default()
@@ -167,6 +192,9 @@ impl<T> Output<T> {
             self.counters.not_encoded += 1;
             return;
         };
+        if e.stamped_by_bridge {
+            self.counters.stamped_by_bridge += 1;
+        }
         let mut put = self.publisher.put(e.payload);
         if let Some(a) = e.attachment {
             put = put.attachment(a);

@@ -4,8 +4,10 @@
 //! The main thread waits on the event services of `<prefix>/solution` and `<prefix>/status`
 //! (an iceoryx2 WaitSet, at most 100 ms at a time so that it looks at its stop flag and its
 //! timers), takes every message that has arrived and hands each to the outputs of its
-//! topic, which put the decimated ones on Zenoh at once. The inbound GNSS path, when enabled,
-//! is a thread of its own ([`super::gnss_in`]).
+//! topic, which put the decimated ones on Zenoh at once: the native outputs and, with `[ros2]
+//! enabled`, the ROS 2 topics ([`super::ros2_out`]), whose node and publishers are announced
+//! by liveliness tokens declared at start and undeclared at the stop. The inbound GNSS path,
+//! when enabled, is a thread of its own ([`super::gnss_in`]).
 //!
 //! Every status period (`[bridge] status_period_s`) the bridge's counters go out as JSON on
 //! `<key_prefix>/bridge/status` ([`BridgeStatus`]) and as systemd's `STATUS=` line; every
@@ -24,13 +26,15 @@ use serde::Serialize;
 use zenoh::Wait;
 
 use super::BridgeError;
-use super::config::BridgeConfig;
+use super::config::{BridgeConfig, InboundEncoding};
 use super::gnss_in::{self, GnssInCounters, GnssInParams, GnssInSnapshot, GpsAnchor};
 use super::outbound::{InputTracker, NativeEncoder, Output, OutputCounters};
+use super::ros2_out::{DiagnosticsEncoder, OdomAnchor, Ros2Graph, SolutionEncoder, SolutionTopic};
 use crate::daemon::clock::monotonic_ns;
 use crate::daemon::ratelog::LogLimiter;
 use crate::ipc::abi::{NavSolution, NavStatus};
 use crate::ipc::{NavdNode, SolutionSubscriber, StatusSubscriber};
+use crate::ros2::msg::{DiagnosticArray, Imu, NavSatFix, Odometry};
 
 /// The longest single wait of the main loop.
 const WAIT_SLICE: Duration = Duration::from_millis(100);
@@ -106,6 +110,8 @@ fn start_inbound(
     let counters = Arc::new(GnssInCounters::default());
     let params = GnssInParams {
         key: cfg.gnss_in_key(),
+        encoding: cfg.gnss_in.encoding,
+        leap_seconds: cfg.ros2.leap_seconds,
         clock: cfg.gnss_in.clock,
         latency_s: cfg.gnss_in.latency_s,
         max_offset_s: cfg.gnss_in.max_offset_s,
@@ -153,17 +159,24 @@ pub fn run(cfg: &BridgeConfig, stop: &AtomicBool) -> Result<(), BridgeError> {
     );
     let kp = cfg.key_prefix().to_owned();
     let anchor: Arc<Mutex<Option<GpsAnchor>>> = Arc::default();
+    let r = &cfg.ros2;
+    let ros2_solution = r.enabled && (r.fix.enabled || r.odom.enabled || r.imu.enabled);
+    let ros2_status = r.enabled && r.diagnostics.enabled;
     // gps_time stamping reads the solutions' GPS time.
     let need_solutions = cfg.solution.enabled
+        || ros2_solution
         || (cfg.gnss_in.enabled && cfg.gnss_in.clock == super::config::InboundClock::GpsTime);
+    let inbound_ros2 = cfg.gnss_in.enabled && cfg.gnss_in.encoding == InboundEncoding::Ros2;
+    // The odometry's anchor first: a broken anchor file stops the start.
+    let odom_anchor = (r.enabled && r.odom.enabled)
+        .then(|| OdomAnchor::load(r))
+        .transpose()?;
 
     let node = NavdNode::new(&cfg.ipc, "navd-bridge")?;
     let sol_sub = need_solutions
         .then(|| SolutionSubscriber::new(&node))
         .transpose()?;
-    let status_sub = cfg
-        .status
-        .enabled
+    let status_sub = (cfg.status.enabled || ros2_status)
         .then(|| StatusSubscriber::new(&node))
         .transpose()?;
 
@@ -189,6 +202,68 @@ pub fn run(cfg: &BridgeConfig, stop: &AtomicBool) -> Result<(), BridgeError> {
                 cfg.status.every,
             )
             .map_err(zenoh_err(format!("cannot declare a publisher on `{key}`")))?,
+        );
+    }
+    let mut graph = if r.enabled || inbound_ros2 {
+        Some(Ros2Graph::new(&session, r)?)
+    } else {
+        None
+    };
+    if let Some(g) = graph.as_mut().filter(|_| r.enabled) {
+        let frames = r.frames();
+        let mut odom_anchor = odom_anchor;
+        for (name, t, _) in r.topics() {
+            if !t.enabled {
+                continue;
+            }
+            let (token, key) = if name == "diagnostics" {
+                let e = g.publisher::<DiagnosticArray>(t.topic())?;
+                let (token, key) = (e.liveliness_token.clone(), e.key_expr.clone());
+                let enc = DiagnosticsEncoder::new(e, r.hardware_id.clone());
+                status_out.push(
+                    Output::new(&session, Box::new(enc), t.every)
+                        .map_err(zenoh_err(format!("cannot declare a publisher on `{key}`")))?,
+                );
+                (token, key)
+            } else {
+                let (e, topic) = match name {
+                    "fix" => (g.publisher::<NavSatFix>(t.topic())?, SolutionTopic::Fix),
+                    "imu" => (g.publisher::<Imu>(t.topic())?, SolutionTopic::Imu),
+                    _ => (
+                        g.publisher::<Odometry>(t.topic())?,
+                        SolutionTopic::Odom(odom_anchor.take().ok_or_else(|| {
+                            BridgeError::Thread("ROS 2: no odometry anchor".into())
+                        })?),
+                    ),
+                };
+                let (token, key) = (e.liveliness_token.clone(), e.key_expr.clone());
+                let enc = SolutionEncoder::new(topic, e, frames.clone(), r.leap_seconds);
+                sol_out.push(
+                    Output::new(&session, Box::new(enc), t.every)
+                        .map_err(zenoh_err(format!("cannot declare a publisher on `{key}`")))?,
+                );
+                (token, key)
+            };
+            tracing::info!(
+                "ROS 2: {} every {} on `{key}`",
+                r.fq_topic(t.topic()),
+                t.every
+            );
+            g.declare(&session, token)?;
+        }
+    }
+    if let Some(g) = graph.as_mut().filter(|_| inbound_ros2) {
+        let (token, key) = g.subscription::<NavSatFix>(&cfg.gnss_in.topic)?;
+        debug_assert_eq!(key, cfg.gnss_in_key());
+        g.declare(&session, token)?;
+    }
+    if let Some(g) = &graph {
+        tracing::info!(
+            "ROS 2: node {} (domain {}, Zenoh id {}) announced by {} liveliness token(s)",
+            g.node().fully_qualified_name(),
+            r.domain_id,
+            session.zid(),
+            g.tokens().len()
         );
     }
     let status_key = format!("{kp}/bridge/status");
@@ -369,10 +444,15 @@ pub fn run(cfg: &BridgeConfig, stop: &AtomicBool) -> Result<(), BridgeError> {
         .map(|c| {
             format!(
                 "{} {} published {} put errors",
-                c.key, c.published, c.put_errors
+                output_name(c),
+                c.published,
+                c.put_errors
             )
         })
         .collect();
+    if let Some(g) = graph {
+        g.undeclare();
+    }
     tracing::info!(
         "navd-bridge stopping: solutions received {} missed {}, status received {} missed {}; {}",
         sol_in.received,
@@ -385,6 +465,14 @@ pub fn run(cfg: &BridgeConfig, stop: &AtomicBool) -> Result<(), BridgeError> {
         tracing::debug!("Zenoh session close: {e}");
     }
     result
+}
+
+/// An output in the log: its key, or `ROS 2 <topic>`.
+fn output_name(c: &OutputCounters) -> String {
+    match &c.ros2_topic {
+        Some(t) => format!("ROS 2 {t}"),
+        None => c.key.clone(),
+    }
 }
 
 /// The counters in one line (log, systemd `STATUS=`).
@@ -404,8 +492,13 @@ fn status_line(s: &BridgeStatus) -> String {
     for o in &s.outputs {
         line += &format!(
             "; {} published {} put errors {}",
-            o.key, o.published, o.put_errors
+            output_name(o),
+            o.published,
+            o.put_errors
         );
+        if o.not_encoded > 0 {
+            line += &format!(" not encoded {}", o.not_encoded);
+        }
     }
     if let Some(g) = &s.gnss_in {
         line += &format!(
