@@ -31,8 +31,8 @@ const FIX_HASH: &str = "RIHS01_62223ab3fe210a15976021da7afddc9e200dc9ec75231c1b6
 const ODOM_HASH: &str = "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0";
 const IMU_HASH: &str = "RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b";
 const DIAG_HASH: &str = "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e";
-/// Best effort, volatile, keep last 1.
-const QOS: &str = "2::,1:,:,:,,";
+/// Reliable, volatile, keep last 1.
+const QOS: &str = "::,1:,:,:,,";
 
 fn py_dir() -> &'static str {
     concat!(env!("CARGO_MANIFEST_DIR"), "/tools/python")

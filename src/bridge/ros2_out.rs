@@ -19,8 +19,10 @@
 //! it arrives (counted, `stamped_by_bridge`), and so is every diagnostics message (navd's
 //! status has no GPS time).
 //!
-//! The publishers' QoS in their tokens is best effort, volatile, keep last 1: the bridge
-//! drops rather than waits and holds at most the latest sample (`2::,1:,:,:,,`).
+//! The publishers' QoS in their tokens is reliable, volatile, keep last 1 (`::,1:,:,:,,`):
+//! what an rmw_zenoh publisher with that profile does on Zenoh (a reliable link, congestion
+//! control `Drop`, no history), compatible with subscriptions of either reliability (a
+//! best-effort publisher would be "incompatible" with the default, reliable, subscriptions).
 
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -43,10 +45,10 @@ use crate::ros2::rmw_zenoh::{
     Durability, History, NodeEntity, PublisherEntity, Qos, Reliability, RmwDuration,
 };
 
-/// The QoS the bridge's publishers announce: best effort, volatile, keep last 1.
+/// The QoS the bridge's publishers announce: reliable, volatile, keep last 1.
 pub fn publisher_qos() -> Qos {
     Qos {
-        reliability: Reliability::BestEffort,
+        reliability: Reliability::Reliable,
         durability: Durability::Volatile,
         history: History::KeepLast,
         depth: 1,
@@ -120,8 +122,8 @@ impl Ros2Graph {
         PublisherEntity::new::<M>(&self.node, id, topic, publisher_qos()).map_err(ros2_err)
     }
 
-    /// The token of a subscription of `topic` with type `M` (QoS: best effort, keep last
-    /// 16, the inbound ring's depth), and the key its samples arrive on.
+    /// The token of a subscription of `topic` with type `M` (QoS: reliable, keep last 16,
+    /// the inbound ring's depth), and the key its samples arrive on.
     pub fn subscription<M: RosMessage>(
         &mut self,
         topic: &str,
@@ -504,8 +506,8 @@ mod tests {
     }
 
     #[test]
-    fn the_qos_string_is_best_effort_keep_last_one() {
-        assert_eq!(publisher_qos().to_token_string(), "2::,1:,:,:,,");
+    fn the_qos_string_is_reliable_keep_last_one() {
+        assert_eq!(publisher_qos().to_token_string(), "::,1:,:,:,,");
     }
 
     #[test]
