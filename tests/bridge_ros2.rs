@@ -98,6 +98,16 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
+/// Equal within a few units in the last place (serde_json reads a decimal float to the
+/// nearest double or next to it; Python wrote the shortest decimal of the exact value).
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-15 * a.abs().max(b.abs())
+}
+
+fn close3(a: &Vector3<f64>, b: [f64; 3]) -> bool {
+    (0..3).all(|i| close(a[i], b[i]))
+}
+
 fn vec3(v: &Value) -> Vector3<f64> {
     Vector3::new(f(&v["x"]), f(&v["y"]), f(&v["z"]))
 }
@@ -428,7 +438,7 @@ fn ros2_topics_follow_rmw_zenoh_and_match_the_native_solution_across_a_restart()
         assert_eq!(m["status"]["status"], 0);
         assert!((f(&m["latitude"]) - n.lat_rad.to_degrees()).abs() < 1e-12);
         assert!((f(&m["longitude"]) - n.lon_rad.to_degrees()).abs() < 1e-12);
-        assert_eq!(f(&m["altitude"]), n.h_m);
+        assert!(close(f(&m["altitude"]), n.h_m));
         // NN 1, NE 0.1, EE 2.25, DD 4 -> ENU: EE, EN; NE, NN; UU.
         let c: Vec<f64> = m["position_covariance"]
             .as_array()
@@ -485,10 +495,10 @@ fn ros2_topics_follow_rmw_zenoh_and_match_the_native_solution_across_a_restart()
         let n = native_of(m);
         assert_eq!(n.seq % 2, 0);
         let w = vec3(&m["angular_velocity"]);
-        assert_eq!(
-            (w.x, w.y, w.z),
-            (n.w_ib_b_rps[0], -n.w_ib_b_rps[1], -n.w_ib_b_rps[2])
-        );
+        assert!(close3(
+            &w,
+            [n.w_ib_b_rps[0], -n.w_ib_b_rps[1], -n.w_ib_b_rps[2]]
+        ));
         if n.seq < 5 {
             assert_eq!(f(&m["orientation_covariance"][0]), -1.0);
         } else {
@@ -679,4 +689,146 @@ fn a_bad_ros2_key_is_an_error_naming_the_file_line_and_key() {
             assert!(err.contains(&want), "{err}");
         }
     }
+}
+
+#[test]
+fn the_real_navd_aligning_reaches_ros2_stamped_by_the_bridge() {
+    let test = "the_real_navd_aligning_reaches_ros2_stamped_by_the_bridge";
+    if !python_zenoh_ready(test) {
+        return;
+    }
+    // navd with its simulator (200 Hz, at rest, levelling: a position, no heading, no GPS
+    // time in the simulator's solutions).
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = daemon_common::unique_prefix("bridge-ros2-navd");
+    let mut navd = daemon_common::Navd::start(
+        dir.path(),
+        &format!("[ipc]\nprefix = \"{prefix}\"\n[daemon]\nimu_silence_periods = 20\n"),
+        &[],
+    );
+    let port = free_port();
+    let mut bridge = start_bridge(
+        dir.path(),
+        "bridge",
+        &bridge_config(
+            &prefix,
+            port,
+            &format!(
+                "[solution]\nevery = 10\n[ros2]\nenabled = true\nanchor_file = \"{}\"\n\
+                 [ros2.fix]\nevery = 10\n[ros2.imu]\nevery = 10\n[ros2.odom]\nevery = 10\n\
+                 [bridge]\nlog_period_s = 0.0\n",
+                dir.path().join("anchor.toml").display()
+            ),
+        ),
+    );
+    let t0 = navd::bridge::ros2_out::unix_now_ns();
+    let mut cmd = Command::new("python3");
+    cmd.arg(format!("{}/ros2_zenoh_echo.py", py_dir()))
+        .args(["--connect", &format!("tcp/127.0.0.1:{port}")])
+        .args(["--domain", "0", "--native", &prefix, "--duration", "3"]);
+    let mut echo = Proc::spawn(cmd, dir.path(), "echo");
+    let code = echo.wait(Duration::from_secs(30));
+    assert_eq!(code.map(|s| s.code()), Some(Some(0)), "{}", echo.stderr());
+    let t1 = navd::bridge::ros2_out::unix_now_ns();
+    bridge.signal(libc::SIGTERM);
+    let code = bridge.wait(Duration::from_secs(10));
+    assert_eq!(code.map(|s| s.code()), Some(Some(0)), "{}", bridge.stderr());
+    assert!(navd.wait(Duration::ZERO).is_none(), "navd stopped");
+    let log = bridge.stderr();
+    assert!(!log.contains("ERROR"), "{log}");
+
+    let out = lines(&echo);
+    let native: Vec<NavSolution> = out
+        .iter()
+        .filter(|l| l["kind"] == "native")
+        .map(|l| {
+            let h = l["hex"].as_str().unwrap();
+            let b: Vec<u8> = (0..h.len() / 2)
+                .map(|i| u8::from_str_radix(&h[2 * i..2 * i + 2], 16).unwrap())
+                .collect();
+            NavSolution::from_bytes(&b).unwrap()
+        })
+        .collect();
+    assert!(native.len() >= 20, "{} native solutions", native.len());
+    assert!(native.iter().all(|n| n.seq % 10 == 0 && n.gps_week < 0));
+    let ros = |topic: &str| -> Vec<&Value> {
+        out.iter()
+            .filter(|l| l["kind"] == "ros2" && l["key"].as_str().unwrap().starts_with(topic))
+            .map(|l| &l["msg"])
+            .collect()
+    };
+    let in_run = |m: &Value| {
+        let (sec, ns) = stamp_key(m);
+        let t = sec * 1_000_000_000 + ns as i64;
+        assert!(
+            t >= t0 - 1_000_000_000 && t <= t1,
+            "stamp {t} not within the run"
+        );
+    };
+    // Each fix is one of the native solutions (the same decimation), degrees of its radians
+    // (the first and the last may fall outside the native subscription's time).
+    let fixes = ros("0/navd/fix/sensor_msgs::msg::dds_::NavSatFix_/");
+    assert!(fixes.len() >= 20, "{} fixes", fixes.len());
+    let mut matched = 0;
+    let mut no_fix = 0;
+    for m in &fixes {
+        in_run(m);
+        if m["status"]["status"] == -1 {
+            // Before navd's first GNSS fix: no position (NaN, written null by the echo).
+            assert!(m["latitude"].is_null());
+            no_fix += 1;
+            continue;
+        }
+        assert_eq!(m["status"]["status"], 0);
+        matched += native.iter().any(|n| {
+            close(f(&m["latitude"]), n.lat_rad.to_degrees())
+                && close(f(&m["longitude"]), n.lon_rad.to_degrees())
+                && close(f(&m["altitude"]), n.h_m)
+        }) as usize;
+    }
+    assert!(
+        matched + no_fix + 2 >= fixes.len() && matched >= 10,
+        "{matched} of {} fixes ({no_fix} without a fix)",
+        fixes.len()
+    );
+    // Imu: the FLU rates of a native solution; no orientation without a heading.
+    let imus = ros("0/navd/imu/sensor_msgs::msg::dds_::Imu_/");
+    assert!(imus.len() >= 20);
+    let mut unknown = 0;
+    let mut matched = 0;
+    for m in &imus {
+        in_run(m);
+        assert_eq!(f(&m["orientation_covariance"][0]), -1.0);
+        if f(&m["angular_velocity_covariance"][0]) == -1.0 {
+            // navd had no rate for it (NaN): "no estimate".
+            unknown += 1;
+            continue;
+        }
+        let w = vec3(&m["angular_velocity"]);
+        matched += native
+            .iter()
+            .any(|n| close3(&w, [n.w_ib_b_rps[0], -n.w_ib_b_rps[1], -n.w_ib_b_rps[2]]))
+            as usize;
+    }
+    assert!(
+        matched + unknown + 2 >= imus.len() && matched >= 10,
+        "{matched} of {} imu ({unknown} without rates)",
+        imus.len()
+    );
+    // No odometry before the heading (counted), no anchor yet; diagnostics say aligning.
+    assert!(ros("0/navd/odom/").is_empty());
+    assert!(!dir.path().join("anchor.toml").exists());
+    assert!(
+        log.contains("ROS 2 /navd/odom 0 published 0 put errors"),
+        "{log}"
+    );
+    let diags = ros("0/diagnostics/");
+    assert!(!diags.is_empty());
+    assert_eq!(diags[0]["status"][0]["level"], 1, "WARN while aligning");
+    assert!(
+        diags[0]["status"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("aligning")
+    );
 }
