@@ -67,6 +67,11 @@ fn check_config(path: &PathBuf) -> Result<()> {
         .with_context(|| format!("{}: ipc.iceoryx2_config", path.display()))?;
     EnvFilter::try_new(&cfg.bridge.log)
         .with_context(|| format!("{}: bridge.log is not a log filter", path.display()))?;
+    if cfg.ros2.enabled && cfg.ros2.odom.enabled {
+        // An anchor file of an earlier run must be readable (the bridge would not start).
+        navd::bridge::ros2_out::OdomAnchor::load(&cfg.ros2)
+            .with_context(|| format!("{}: ros2.anchor_file", path.display()))?;
+    }
     println!("{}: valid\n{}", path.display(), cfg.summary());
     Ok(())
 }

@@ -200,7 +200,7 @@ impl AnchorFile {
     /// Reads and checks an anchor file.
     pub fn read(path: &Path) -> Result<Self, String> {
         let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
-        let a: Self = toml::from_str(&text).map_err(|e| e.to_string().trim().replace('\n', " "))?;
+        let a: Self = toml::from_str(&text).map_err(|e| e.message().to_owned())?;
         if a.format != ANCHOR_FORMAT {
             return Err(format!("format `{}`, expected `{ANCHOR_FORMAT}`", a.format));
         }
