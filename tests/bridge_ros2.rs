@@ -524,7 +524,7 @@ fn ros2_topics_follow_rmw_zenoh_and_match_the_native_solution_across_a_restart()
             rest.split(',')
                 .next()
                 .unwrap()
-                .ends_with("published 0 put errors"),
+                .contains("published 0 put errors"),
             "{rest}"
         );
         rest.split(' ').next().unwrap().parse().unwrap()
@@ -818,8 +818,27 @@ fn the_real_navd_aligning_reaches_ros2_stamped_by_the_bridge() {
     // No odometry before the heading (counted), no anchor yet; diagnostics say aligning.
     assert!(ros("0/navd/odom/").is_empty());
     assert!(!dir.path().join("anchor.toml").exists());
-    assert!(
-        log.contains("ROS 2 /navd/odom 0 published 0 put errors"),
+    // The counters at the stop: no odometry (not encoded), every fix stamped by the bridge.
+    let counted = |topic: &str, what: &str| -> u64 {
+        let line = log
+            .lines()
+            .find(|l| l.contains("navd-bridge stopping"))
+            .unwrap();
+        let at = line
+            .find(&format!("ROS 2 {topic} "))
+            .unwrap_or_else(|| panic!("no {topic} in {line}"));
+        let part = line[at..].split(',').next().unwrap();
+        let first = what.split(' ').next().unwrap();
+        let words: Vec<&str> = part.split(' ').collect();
+        let i = words.iter().position(|w| *w == first);
+        i.map_or(0, |i| words[i - 1].parse().unwrap())
+    };
+    assert_eq!(counted("/navd/odom", "published"), 0);
+    assert!(counted("/navd/odom", "not encoded") >= 20, "{log}");
+    assert!(counted("/navd/fix", "published") >= 20, "{log}");
+    assert_eq!(
+        counted("/navd/fix", "stamped by the bridge"),
+        counted("/navd/fix", "published"),
         "{log}"
     );
     let diags = ros("0/diagnostics/");

@@ -443,10 +443,20 @@ pub fn run(cfg: &BridgeConfig, stop: &AtomicBool) -> Result<(), BridgeError> {
         .chain(status_out.iter().map(|o| o.counters()))
         .map(|c| {
             format!(
-                "{} {} published {} put errors",
+                "{} {} published {} put errors{}{}",
                 output_name(c),
                 c.published,
-                c.put_errors
+                c.put_errors,
+                if c.not_encoded > 0 {
+                    format!(" {} not encoded", c.not_encoded)
+                } else {
+                    String::new()
+                },
+                if c.stamped_by_bridge > 0 {
+                    format!(" {} stamped by the bridge", c.stamped_by_bridge)
+                } else {
+                    String::new()
+                }
             )
         })
         .collect();
