@@ -553,6 +553,75 @@ mod tests {
         );
     }
 
+    fn navsatfix(status: i8, cov_type: u8) -> Vec<u8> {
+        use crate::ros2::msg::{Header, Time};
+        crate::ros2::msg::encode(&NavSatFix {
+            header: Header {
+                // GPS week 2300, 100.25 s, in UTC (18 leap seconds).
+                stamp: Time {
+                    sec: (315_964_800 + 2300 * 604_800 + 100 - 18) as i32,
+                    nanosec: 250_000_000,
+                },
+                frame_id: "gps".into(),
+            },
+            status: NavSatStatus { status, service: 1 },
+            latitude: 45.0,
+            longitude: -120.0,
+            altitude: 300.0,
+            position_covariance: [0.36, 0.0, 0.0, 0.0, 0.25, 0.0, 0.0, 0.0, 1.0],
+            position_covariance_type: cov_type,
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn a_ros2_navsatfix_becomes_a_gnss_fix_and_bad_ones_say_why() {
+        let f = navsatfix_to_fix(&navsatfix(0, 2), 9, 18).unwrap();
+        assert_eq!(
+            (f.gps_week, f.seq, f.fix_quality, f.has_velocity),
+            (2300, 9, 1, 0)
+        );
+        assert!((f.gps_tow_s - 100.25).abs() < 1e-9);
+        assert!((f.lat_rad - 45f64.to_radians()).abs() < 1e-15);
+        assert!((f.lon_rad + 120f64.to_radians()).abs() < 1e-15);
+        assert_eq!(f.h_m, 300.0);
+        // ENU variances E 0.36, N 0.25, U 1: sigmas N 0.5, E 0.6, D 1.
+        for (a, b) in f.sigma_pos_n_m.iter().zip([0.5, 0.6, 1.0]) {
+            assert!((a - b).abs() < 1e-15);
+        }
+        assert_eq!(
+            navsatfix_to_fix(&navsatfix(1, 2), 9, 18)
+                .unwrap()
+                .fix_quality,
+            2
+        );
+        assert_eq!(
+            navsatfix_to_fix(&navsatfix(-1, 2), 9, 18),
+            Err(Reject::NoFix(-1))
+        );
+        assert_eq!(
+            navsatfix_to_fix(&navsatfix(-2, 2), 9, 18),
+            Err(Reject::NoFix(-2))
+        );
+        assert!(matches!(
+            navsatfix_to_fix(&navsatfix(0, 0), 9, 18),
+            Err(Reject::Value(_))
+        ));
+        let good = navsatfix(0, 2);
+        assert!(matches!(
+            navsatfix_to_fix(&good[..30], 9, 18),
+            Err(Reject::Cdr(_))
+        ));
+        assert!(matches!(
+            navsatfix_to_fix(b"garbage", 9, 18),
+            Err(Reject::Cdr(_))
+        ));
+        // A zero stamp: no GPS time.
+        assert_eq!(gps_of_utc(0, 0, 18), None);
+        assert_eq!(gps_of_utc(315_964_800 - 18, 0, 18), Some((0, 0.0)));
+        assert_eq!(gps_of_utc(100, 0, 18), None);
+    }
+
     #[test]
     fn gps_time_maps_through_the_solution_and_arrival_subtracts_the_latency() {
         let f = fix(); // week 2300, 100.25 s
