@@ -559,7 +559,7 @@ mod tests {
             header: Header {
                 // GPS week 2300, 100.25 s, in UTC (18 leap seconds).
                 stamp: Time {
-                    sec: (315_964_800 + 2300 * 604_800 + 100 - 18) as i32,
+                    sec: 315_964_800 + 2300 * 604_800 + 100 - 18,
                     nanosec: 250_000_000,
                 },
                 frame_id: "gps".into(),
