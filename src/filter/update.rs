@@ -87,8 +87,12 @@ pub fn kalman_update<const M: usize, const N: usize>(
     }
     let k = ph_t * s_inv;
     let new_dx = *dx + k * res;
-    let i_kh = SMatrix::<f64, N, N>::identity() - k * inn.h;
-    let mut new_p = i_kh * *p * i_kh.transpose() + k * inn.r * k.transpose();
+    // Joseph form, `(I - K H) P (I - K H)^T + K R K^T`, evaluated as
+    // `A = P - K (H P)`, `A - (A H^T) K^T + (K R) K^T`: the same expression (valid for any
+    // gain) in products of N x M and M x N factors, O(N^2 M), where forming `I - K H` and
+    // multiplying it on both sides of `P` is O(N^3).
+    let a = *p - k * (inn.h * *p);
+    let mut new_p = a - (a * inn.h.transpose()) * k.transpose() + (k * inn.r) * k.transpose();
     new_p = 0.5 * (new_p + new_p.transpose());
     if !new_p.iter().all(|v| v.is_finite()) || !new_dx.iter().all(|v| v.is_finite()) {
         return UpdateOutcome::Invalid;
@@ -147,6 +151,51 @@ mod tests {
         assert_eq!(
             kalman_update(&mut p, &mut dx, &nan, f64::INFINITY),
             UpdateOutcome::Invalid
+        );
+    }
+
+    #[test]
+    fn the_update_matches_the_textbook_joseph_form_and_the_information_form() {
+        // A 15-state prior (SPD: L L^T + I from a fixed pseudo-random L) and a 3-row
+        // measurement. The posterior covariance must equal (1) the Joseph form with I - K H
+        // formed explicitly and (2) the information form (P^-1 + H^T R^-1 H)^-1, and the
+        // posterior mean the information form's P+ H^T R^-1 y (prior mean zero).
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let l = SMatrix::<f64, 15, 15>::from_fn(|_, _| rnd());
+        let p0 = l * l.transpose() + SMatrix::<f64, 15, 15>::identity();
+        let h = SMatrix::<f64, 3, 15>::from_fn(|_, _| rnd());
+        let r = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::<f64, 3>::new(0.5, 1.0, 2.0));
+        let y = SVector::<f64, 3>::new(0.3, -1.2, 0.7);
+        let mut p = p0;
+        let mut dx = SVector::<f64, 15>::zeros();
+        let out = kalman_update(&mut p, &mut dx, &Innovation { y, h, r }, f64::INFINITY);
+        assert!(matches!(out, UpdateOutcome::Accepted { .. }));
+        let s = h * p0 * h.transpose() + r;
+        let k = p0 * h.transpose() * s.try_inverse().unwrap();
+        let i_kh = SMatrix::<f64, 15, 15>::identity() - k * h;
+        let joseph = i_kh * p0 * i_kh.transpose() + k * r * k.transpose();
+        let r_inv = r.try_inverse().unwrap();
+        let info = (p0.try_inverse().unwrap() + h.transpose() * r_inv * h)
+            .try_inverse()
+            .unwrap();
+        let scale = p0.norm();
+        assert!(
+            (p - joseph).norm() < 1e-12 * scale,
+            "{}",
+            (p - joseph).norm()
+        );
+        assert!((p - info).norm() < 1e-10 * scale, "{}", (p - info).norm());
+        let mean = info * h.transpose() * r_inv * y;
+        assert!(
+            (dx - mean).norm() < 1e-10 * mean.norm(),
+            "{}",
+            (dx - mean).norm()
         );
     }
 
