@@ -259,3 +259,27 @@ fn cpu_navd_threads_places_each_navd_thread_on_its_cpu() {
     assert_eq!(p["aiding"], aiding.parse::<u64>().unwrap());
     assert!(doc["parameters"]["cpu_navd"].is_null());
 }
+
+#[test]
+fn a_cpu_this_machine_does_not_offer_is_refused_before_anything_runs() {
+    // CPU 4095: beyond glibc's fixed-size cpu_set_t (1024 CPUs), so never in the affinity
+    // mask that sched_getaffinity gives here.
+    for args in [
+        &["--cpu-navd", "4095"][..],
+        &["--cpu-consumer", "4095"],
+        &["--cpu-navd-threads", "ingest=0,mech=4095,aiding=0"],
+    ] {
+        let out = Command::new(BIN)
+            .args(["--duration", "2"])
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?}: {err}");
+        assert!(
+            err.contains("CPU 4095 is not one this process may run on"),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains(args[0]), "{args:?} names the flag: {err}");
+    }
+}

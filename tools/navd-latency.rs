@@ -332,6 +332,26 @@ fn check(a: &RunArgs) -> Result<()> {
     {
         bail!("--rt-priority must be in 1..=99");
     }
+    // Every CPU named must be one this process may run on (navd and the helpers would only
+    // warn in their logs and run unpinned).
+    let allowed = navd::daemon::rt::allowed_cpus();
+    let threads = a.cpu_navd_threads.unwrap_or_default().resolve(None);
+    let named = [
+        ("--cpu-producer", a.cpu_producer),
+        ("--cpu-navd", a.cpu_navd),
+        ("--cpu-consumer", a.cpu_consumer),
+        ("--cpu-navd-threads ingest", threads[0]),
+        ("--cpu-navd-threads mech", threads[1]),
+        ("--cpu-navd-threads aiding", threads[2]),
+    ];
+    for (flag, cpu) in named {
+        if let Some(c) = cpu
+            && !allowed.is_empty()
+            && !allowed.contains(&c)
+        {
+            bail!("{flag}: CPU {c} is not one this process may run on (allowed: {allowed:?})");
+        }
+    }
     // Busy-polling threads: navd's ingest and mechanization threads and the consumer (the
     // baseline: the forwarder and the consumer); the producer needs a CPU to send.
     let spinners = if a.only == Only::Baseline { 2 } else { 3 };

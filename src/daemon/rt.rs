@@ -81,6 +81,21 @@ pub fn pin_to_cpu(cpu: usize) -> std::io::Result<()> {
     Ok(())
 }
 
+/// The CPUs the calling thread may run on (its affinity mask, `sched_getaffinity(2)`), in
+/// increasing order; empty if the call fails.
+pub fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: `set` is a plain bit set the call fills; CPU_ISSET only reads it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return Vec::new();
+        }
+        (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &set))
+            .collect()
+    }
+}
+
 /// Gives the calling thread `SCHED_FIFO` at `priority` (1..=99).
 pub fn set_fifo_priority(priority: i32) -> std::io::Result<()> {
     if !(1..=99).contains(&priority) {
@@ -118,6 +133,22 @@ mod tests {
             // SAFETY: sched_getcpu has no preconditions.
             assert_eq!(unsafe { libc::sched_getcpu() }, 0);
             assert!(pin_to_cpu(100_000).is_err());
+        })
+        .join()
+        .unwrap();
+    }
+
+    #[test]
+    fn the_allowed_cpus_are_the_affinity_that_was_set() {
+        std::thread::spawn(|| {
+            // At least one CPU, and the count the standard library sees (it reads the same
+            // affinity mask).
+            let all = allowed_cpus();
+            let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+            assert_eq!(all.len(), n, "{all:?}");
+            let last = *all.last().unwrap();
+            pin_to_cpu(last).unwrap();
+            assert_eq!(allowed_cpus(), vec![last]);
         })
         .join()
         .unwrap();
