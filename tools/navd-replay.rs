@@ -301,6 +301,9 @@ fn run_aided_replay(
                 Box::new(ThreadedSink::spawn(FilteredWriter::create(&args.out)?)?)
             }
             OutFormatArg::Csv => Box::new(FilteredWriter::create(&args.out)?),
+            OutFormatArg::Kfgins if threaded => Box::new(StateOnly(ThreadedSink::spawn(
+                NavWriter::create(&args.out, NavFormat::KfGins)?,
+            )?)),
             OutFormatArg::Kfgins => {
                 Box::new(StateOnly(NavWriter::create(&args.out, NavFormat::KfGins)?))
             }
