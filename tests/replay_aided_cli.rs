@@ -176,3 +176,63 @@ fn gnss_without_a_filter_section_is_refused_with_the_reason() {
         "{err}"
     );
 }
+
+/// The states-only path (`run_aided_states`, what the KF-GINS output uses) gives exactly the
+/// `state` of the filtered epochs `run_aided` builds, epoch for epoch, on the same drive.
+#[test]
+fn states_only_replay_equals_the_filtered_epochs_states() {
+    use navd::filter::aiding::FilteredEpoch;
+    use navd::filter::navigator::AidedNavigator;
+    use navd::filter::nominal::NominalConfig;
+    use navd::formats::{GnssReadOptions, GnssReader, ImuFormatChoice, ImuReader, NonFinitePolicy};
+    use navd::measurements::Aid;
+    use navd::mech::NavState;
+    use navd::replay::aided::{run_aided, run_aided_states, sort_by_arrival};
+
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    sim(d);
+    let cfg = navd::config::ReplayConfig::load(&d.join("aided.toml")).unwrap();
+    let mut aids: Vec<Aid> = GnssReader::open(&d.join("gnss.csv"), &GnssReadOptions::default())
+        .unwrap()
+        .map(|r| Aid::Gnss(r.unwrap().fix))
+        .collect();
+    sort_by_arrival(&mut aids);
+    // The first 200 s: alignment, the start, and running with GNSS, ZUPT and NHC.
+    let text = std::fs::read_to_string(d.join("imu_increments.txt")).unwrap();
+    let short: String = text.lines().take(40_000).flat_map(|l| [l, "\n"]).collect();
+    let imu = || {
+        ImuReader::new(
+            short.as_bytes(),
+            "imu_increments.txt".to_string(),
+            ImuFormatChoice::Auto,
+            NonFinitePolicy::Pass,
+        )
+        .unwrap()
+    };
+    let navigator = || {
+        let built = cfg.aiding("aided.toml").unwrap().unwrap();
+        let nominal = NominalConfig::for_filter(cfg.mechanization.frame, &built.cfg);
+        (
+            AidedNavigator::new(built.cfg, built.states, nominal, true),
+            built.limits,
+        )
+    };
+    let (mut full_nav, limits) = navigator();
+    let mut full: Vec<FilteredEpoch> = Vec::new();
+    let a = run_aided(&mut full_nav, imu(), &aids, limits, "imu", 0, &mut full).unwrap();
+    let (mut state_nav, limits) = navigator();
+    let mut states: Vec<NavState> = Vec::new();
+    let b = run_aided_states(&mut state_nav, imu(), &aids, limits, "imu", 0, &mut states).unwrap();
+    assert_eq!(a.filter.gnss_pos.accepted, b.filter.gnss_pos.accepted);
+    assert!(
+        a.filter.gnss_pos.accepted >= 100 && a.filter.nhc.accepted > 0,
+        "{:?}",
+        a.filter
+    );
+    assert_eq!(a.written, b.written);
+    assert_eq!(full.len(), states.len());
+    for (e, s) in full.iter().zip(&states) {
+        assert_eq!(&e.state, s);
+    }
+}

@@ -223,7 +223,7 @@ fn run_aided_replay(
     use navd::formats::{FilteredWriter, GnssReadOptions, GnssReader};
     use navd::measurements::Aid;
     use navd::replay::Sink;
-    use navd::replay::aided::{Collect, StateOnly, run_aided, sort_by_arrival};
+    use navd::replay::aided::{Collect, StateOnly, run_aided, run_aided_states, sort_by_arrival};
 
     let mut aids = Vec::new();
     if let Some(path) = &args.gnss {
@@ -301,9 +301,6 @@ fn run_aided_replay(
                 Box::new(ThreadedSink::spawn(FilteredWriter::create(&args.out)?)?)
             }
             OutFormatArg::Csv => Box::new(FilteredWriter::create(&args.out)?),
-            OutFormatArg::Kfgins if threaded => Box::new(StateOnly(ThreadedSink::spawn(
-                NavWriter::create(&args.out, NavFormat::KfGins)?,
-            )?)),
             OutFormatArg::Kfgins => {
                 Box::new(StateOnly(NavWriter::create(&args.out, NavFormat::KfGins)?))
             }
@@ -344,6 +341,23 @@ fn run_aided_replay(
         }
         out.finish()?;
         summary
+    } else if args.out_format == OutFormatArg::Kfgins {
+        // The states alone: no filtered epochs built.
+        let writer = NavWriter::create(&args.out, NavFormat::KfGins)?;
+        let mut out: Box<dyn Sink<navd::mech::NavState>> = if args.threads >= 3 {
+            Box::new(ThreadedSink::spawn(writer)?)
+        } else {
+            Box::new(writer)
+        };
+        run_aided_states(
+            &mut nav,
+            records,
+            &aids,
+            built.limits,
+            &imu_name,
+            20,
+            &mut out,
+        )?
     } else {
         let mut out = open_out(args.threads >= 3)?;
         run_aided(

@@ -66,6 +66,16 @@ impl AnyAiding {
         each!(self, a => a.drain_epochs_into(out))
     }
 
+    /// See [`Aiding::states_only`].
+    pub fn states_only(&mut self) {
+        each!(self, a => a.states_only())
+    }
+
+    /// See [`Aiding::drain_states_into`].
+    pub fn drain_states_into(&mut self, out: &mut Vec<crate::mech::NavState>) {
+        each!(self, a => a.drain_states_into(out))
+    }
+
     /// See [`Aiding::stats`].
     pub fn stats(&self) -> AidingStats {
         each!(self, a => a.stats())
@@ -161,6 +171,18 @@ impl AidedNavigator {
     /// Moves the filtered epochs produced since the last call to `out`.
     pub fn drain_epochs_into(&mut self, out: &mut Vec<FilteredEpoch>) {
         self.aiding.drain_epochs_into(out)
+    }
+
+    /// Produces only the estimated states, not whole filtered epochs; call before the first
+    /// step ([`Aiding::states_only`]).
+    pub fn states_only(&mut self) {
+        self.aiding.states_only()
+    }
+
+    /// Moves the estimated states produced since the last call to `out` (after
+    /// [`Self::states_only`]).
+    pub fn drain_states_into(&mut self, out: &mut Vec<crate::mech::NavState>) {
+        self.aiding.drain_states_into(out)
     }
 
     /// Filter counters.

@@ -18,6 +18,7 @@ use crate::formats::{ImuRecord, ReadError};
 use crate::imu::sample::RejectCounts;
 use crate::imu::{ImuLimits, IncrementBuilder};
 use crate::measurements::Aid;
+use crate::mech::NavState;
 
 /// What an aided replay did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,6 +71,57 @@ pub fn run_aided<S: Sink<FilteredEpoch>>(
             Ok(())
         }
     }
+    let mut d = Drainer {
+        sink,
+        buf: Vec::with_capacity(1024),
+        written: 0,
+    };
+    let (epochs, rejects) = drive(
+        nav,
+        imu,
+        aids,
+        limits,
+        source_name,
+        logged_rejects,
+        &mut d,
+        |nav, _, d| d.drain(nav),
+        |nav, d| d.drain(nav),
+    )?;
+    d.sink.finish()?;
+    let written = d.written;
+    Ok(summary(nav, epochs, written, rejects))
+}
+
+/// Runs the aided replay writing only the estimated state of each epoch (the `state` of the
+/// filtered epochs [`run_aided`] writes, the same numbers): for the nav CSV and KF-GINS
+/// outputs, which need nothing else, without building whole filtered epochs
+/// ([`AidedNavigator::states_only`]). `aids` as for [`run_aided`].
+pub fn run_aided_states<S: Sink<NavState>>(
+    nav: &mut AidedNavigator,
+    imu: impl Iterator<Item = Result<ImuRecord, ReadError>>,
+    aids: &[Aid],
+    limits: ImuLimits,
+    source_name: &str,
+    logged_rejects: u64,
+    sink: &mut S,
+) -> Result<AidedSummary, ReplayError> {
+    struct Drainer<'a, S> {
+        sink: &'a mut S,
+        buf: Vec<NavState>,
+        written: u64,
+    }
+    impl<S: Sink<NavState>> Drainer<'_, S> {
+        fn drain(&mut self, nav: &mut AidedNavigator) -> Result<(), ReplayError> {
+            nav.drain_states_into(&mut self.buf);
+            for s in &self.buf {
+                self.sink.write(s)?;
+            }
+            self.written += self.buf.len() as u64;
+            self.buf.clear();
+            Ok(())
+        }
+    }
+    nav.states_only();
     let mut d = Drainer {
         sink,
         buf: Vec::with_capacity(1024),

@@ -4,7 +4,8 @@
 //! parsing the increments and GNSS files and writing the filtered CSV at every epoch.
 //!
 //! The time includes process start and the automatic alignment; throughput is IMU epochs per
-//! second of wall time. Cases: the default three threads, one thread, and without NHC.
+//! second of wall time. Cases: the default three threads, KF-GINS text in and out (the
+//! comparison with KF-GINS), one thread, and without NHC.
 //! `NAVD_BENCH_DIR=/some/dir` keeps the simulated files there.
 
 use std::path::Path;
@@ -15,6 +16,32 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 const EPOCHS: u64 = 180_000;
 
 fn replay(dir: &Path, config: &str, threads: &str) {
+    run(
+        dir,
+        config,
+        threads,
+        &["--gnss", "gnss.csv", "--out", "filtered.csv"],
+    );
+}
+
+/// The measure: KF-GINS text in (IMU increments and GNSS) and out.
+fn replay_kfgins(dir: &Path) {
+    run(
+        dir,
+        "aided.toml",
+        "3",
+        &[
+            "--gnss",
+            "gnss_kfgins.txt",
+            "--out",
+            "nav.txt",
+            "--out-format",
+            "kfgins",
+        ],
+    );
+}
+
+fn run(dir: &Path, config: &str, threads: &str, io: &[&str]) {
     let status = Command::new(env!("CARGO_BIN_EXE_navd-replay"))
         .current_dir(dir)
         .args([
@@ -22,14 +49,11 @@ fn replay(dir: &Path, config: &str, threads: &str) {
             config,
             "--imu",
             "imu_increments.txt",
-            "--gnss",
-            "gnss.csv",
-            "--out",
-            "filtered.csv",
             "--threads",
             threads,
             "-q",
         ])
+        .args(io)
         .status()
         .unwrap();
     assert!(status.success());
@@ -67,6 +91,9 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(EPOCHS));
     g.bench_function("nhc_3_threads", |b| {
         b.iter(|| replay(&dir, "aided.toml", "3"))
+    });
+    g.bench_function("kfgins_in_out_3_threads", |b| {
+        b.iter(|| replay_kfgins(&dir))
     });
     g.bench_function("nhc_1_thread", |b| {
         b.iter(|| replay(&dir, "aided.toml", "1"))

@@ -173,6 +173,9 @@ pub struct Aiding<const N: usize> {
     next_id: u64,
     corrections: Vec<Correction>,
     epochs: Option<Vec<FilteredEpoch>>,
+    /// Only the estimated states of the epochs at which the nominal had one, instead of
+    /// whole [`FilteredEpoch`]s (see [`Self::states_only`]).
+    states: Option<Vec<crate::mech::NavState>>,
     stats: AidingStats,
     last_fix: Option<crate::gnss::GnssFix>,
     stationary: bool,
@@ -237,6 +240,7 @@ impl<const N: usize> Aiding<N> {
             next_id: 1,
             corrections: Vec::with_capacity(8),
             epochs: keep_epochs.then(|| Vec::with_capacity(256)),
+            states: None,
             stats: AidingStats::default(),
             last_fix: None,
             stationary: false,
@@ -296,6 +300,24 @@ impl<const N: usize> Aiding<N> {
         let mut v = self.epochs.as_mut().map(std::mem::take).unwrap_or_default();
         v.retain(|e| e.nav_valid);
         v
+    }
+
+    /// Keeps only the estimated state of each epoch at which the nominal had one (the
+    /// `state` of the [`FilteredEpoch`]s with `nav_valid`, the same numbers), for
+    /// [`Self::drain_states_into`], instead of whole filtered epochs: what an output of the
+    /// states alone needs, without building and moving a kilobyte per epoch. Call before the
+    /// first record.
+    pub fn states_only(&mut self) {
+        self.epochs = None;
+        self.states = Some(Vec::with_capacity(256));
+    }
+
+    /// Moves the estimated states produced since the last call to `out` (after
+    /// [`Self::states_only`]; nothing otherwise).
+    pub fn drain_states_into(&mut self, out: &mut Vec<crate::mech::NavState>) {
+        if let Some(s) = self.states.as_mut() {
+            out.append(s);
+        }
     }
 
     /// Moves every filtered epoch produced since the last call to `out`, the levelling ones
@@ -450,6 +472,15 @@ impl<const N: usize> Aiding<N> {
     }
 
     fn emit_epoch(&mut self, rec: &EpochRecord) {
+        if let Some(states) = self.states.as_mut() {
+            if rec.nav_valid {
+                states.push(match &self.phase {
+                    Phase::Running(kf) => kf.estimated_state(rec),
+                    _ => rec.state,
+                });
+            }
+            return;
+        }
         if self.epochs.is_none() {
             return;
         }
@@ -529,6 +560,13 @@ impl<const N: usize> Aiding<N> {
 }
 
 impl<const N: usize> KfState<N> {
+    /// The estimate at `rec`: its nominal state corrected by every error known.
+    fn estimated_state(&self, rec: &EpochRecord) -> crate::mech::NavState {
+        let total = self.dx + self.pending();
+        let (nav, _) = super::records::split_error(&total);
+        rec.state.corrected(&nav)
+    }
+
     fn epoch(&self, rec: &EpochRecord, status: Status) -> FilteredEpoch {
         let total = self.dx + self.pending();
         let (nav, sensors) = super::records::split_error(&total);
