@@ -107,32 +107,7 @@ fn mul_transposed_generic<const N: usize>(
     }
 }
 
-/// `out = B A^T` restricted to its upper triangle (rows `0..=i` of column `i`); for
-/// `B = A P` this is the upper triangle of the symmetric `A P A^T`.
-#[inline(always)]
-fn mul_transposed_upper_generic<const N: usize>(
-    a: &SMatrix<f64, N, N>,
-    pat: &RowPattern,
-    b: &SMatrix<f64, N, N>,
-    out: &mut SMatrix<f64, N, N>,
-) {
-    let a = a.as_slice();
-    let b = b.as_slice();
-    let out = out.as_mut_slice();
-    for i in 0..N {
-        let mut acc = [0.0f64; N];
-        for &k in &pat.cols[pat.start[i]..pat.start[i + 1]] {
-            let a_ik = a[k * N + i];
-            let src = &b[k * N..k * N + i + 1];
-            for (d, s) in acc[..=i].iter_mut().zip(src) {
-                *d += a_ik * s;
-            }
-        }
-        out[i * N..i * N + i + 1].copy_from_slice(&acc[..=i]);
-    }
-}
-
-/// The two products, compiled for AVX2 and FMA as well as for the baseline, chosen at run time:
+/// The product, compiled for AVX2 and FMA as well as for the baseline, chosen at run time:
 /// the crate is built for generic x86-64 (SSE2), where these loops reach half the machine's
 /// throughput.
 macro_rules! dispatch {
@@ -168,11 +143,6 @@ macro_rules! dispatch {
 }
 
 dispatch!(mul_transposed, mul_transposed_generic, mul_transposed_avx2);
-dispatch!(
-    mul_transposed_upper,
-    mul_transposed_upper_generic,
-    mul_transposed_upper_avx2
-);
 
 /// Propagates the error covariance over one step with the second-order series transition
 /// matrix, multiplying only structurally non-zero blocks.
@@ -309,7 +279,11 @@ impl<const N: usize> CovPropagator<N> {
         add_block_diagonal(p, qc, half_dt);
         mul_transposed(&self.phi, &self.phi_pat, p, &mut self.tmp);
         self.tmp.transpose_mut();
-        mul_transposed_upper(&self.phi, &self.phi_pat, &self.tmp, p);
+        // The whole product, though only its upper triangle is kept: a fixed-length column
+        // vectorises fully, where the triangle's columns of varying length took twice the
+        // instructions for half the flops. Each kept element is summed in the same order
+        // either way.
+        mul_transposed(&self.phi, &self.phi_pat, &self.tmp, p);
         add_block_diagonal(p, qc, half_dt);
         for i in 0..N {
             for j in i + 1..N {
@@ -329,7 +303,7 @@ impl<const N: usize> CovPropagator<N> {
     ) {
         self.transition(f, dt);
         // tmp = P Phi^T = (Phi P)^T; transposed in place it is Phi P; then P = (Phi P) Phi^T,
-        // of which only the upper triangle is computed and then mirrored.
+        // whose upper triangle is kept and mirrored.
         self.propagate_with_last_phi(p, qc, dt);
     }
 }
