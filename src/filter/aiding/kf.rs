@@ -54,8 +54,12 @@ pub(super) struct KfState<const N: usize> {
     /// Error estimate not yet issued (truth minus nominal-with-pending).
     pub dx: SVector<f64, N>,
     /// Applied corrections' value minus what was sent, not yet issued.
-    pub residual: SVector<f64, N>,
-    pub inflight: VecDeque<Inflight<N>>,
+    residual: SVector<f64, N>,
+    inflight: VecDeque<Inflight<N>>,
+    /// `residual` plus every in-flight value ([`Self::pending`]), summed again whenever one
+    /// of them changes (rarely: at a propagation, a booking or an issue) rather than at every
+    /// epoch that asks for it.
+    pending_sum: SVector<f64, N>,
     /// Time of `p`.
     pub t_p: f64,
     /// Time of `dx`, `residual` and `inflight`: at `t_p`, or later when they were carried
@@ -98,6 +102,7 @@ impl<const N: usize> KfState<N> {
             dx: SVector::zeros(),
             residual: SVector::zeros(),
             inflight: VecDeque::with_capacity(64),
+            pending_sum: SVector::zeros(),
             t_p: t,
             t_x: t,
             phi_ahead: SMatrix::identity(),
@@ -138,9 +143,29 @@ impl<const N: usize> KfState<N> {
 
     /// Corrections known to the filter but not (yet) in the nominal state.
     pub fn pending(&self) -> SVector<f64, N> {
-        self.inflight
+        self.pending_sum
+    }
+
+    fn refresh_pending(&mut self) {
+        self.pending_sum = self
+            .inflight
             .iter()
-            .fold(self.residual, |acc, c| acc + c.value)
+            .fold(self.residual, |acc, c| acc + c.value);
+    }
+
+    /// What is to be issued: the error estimate plus the residual of applied corrections.
+    pub fn to_issue(&self) -> SVector<f64, N> {
+        self.dx + self.residual
+    }
+
+    /// Books `value` (from [`Self::to_issue`]) as issued under `id`, sent as `sent` (its
+    /// value carried to the epoch it is applied at), and starts the next estimate from zero.
+    pub fn issued(&mut self, id: u64, value: SVector<f64, N>, sent: SVector<f64, N>) {
+        self.inflight.push_back(Inflight { id, value, sent });
+        self.dx.fill(0.0);
+        self.residual.fill(0.0);
+        self.updated = false;
+        self.refresh_pending();
     }
 
     fn carry_vectors(&mut self, phi: &SMatrix<f64, N, N>) {
@@ -149,6 +174,7 @@ impl<const N: usize> KfState<N> {
         for c in self.inflight.iter_mut() {
             c.value = phi * c.value;
         }
+        self.refresh_pending();
     }
 
     /// Carries the error vectors (not the covariance) from `t_x` to `t`, linearised at `lin`:
@@ -265,6 +291,7 @@ impl<const N: usize> KfState<N> {
             self.residual += c.value - c.sent;
             self.inflight.pop_front();
         }
+        self.refresh_pending();
         self.last_applied = applied;
     }
 }

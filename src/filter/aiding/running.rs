@@ -253,18 +253,11 @@ impl<const N: usize> Aiding<N> {
         if !kf.updated {
             return;
         }
-        let total = kf.dx + kf.residual;
+        let total = kf.to_issue();
         let sent = self.carry_to_newest(i, &total);
         let (nav, sensors) = split_error(&sent);
         let id = self.issue(CorrectionKind::Delta { nav, sensors });
-        kf.inflight.push_back(super::kf::Inflight {
-            id,
-            value: total,
-            sent,
-        });
-        kf.dx.fill(0.0);
-        kf.residual.fill(0.0);
-        kf.updated = false;
+        kf.issued(id, total, sent);
     }
 
     /// The fix with the sigmas the filter uses: scaled by `sigma_scale`, then raised to
