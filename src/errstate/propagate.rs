@@ -5,7 +5,7 @@
 //! folds the trapezoidal `Qd = (Phi Qc Phi^T + Qc) dt / 2` into the product as
 //! `P <- Phi (P + Qc dt/2) Phi^T + Qc dt/2`, which costs no extra matrix product. No allocation.
 
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 
 use super::layout::{ATT, BA, BG, POS, SA, SG, VEL};
 
@@ -143,6 +143,43 @@ macro_rules! dispatch {
 }
 
 dispatch!(mul_transposed, mul_transposed_generic, mul_transposed_avx2);
+
+/// `A v` for a dense `A`, column by column into a local accumulator (at this size the dense
+/// product, vectorised, costs fewer instructions than walking a sparse pattern).
+#[inline(always)]
+fn mat_vec_generic<const N: usize>(a: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
+    let a = a.as_slice();
+    let mut acc = [0.0f64; N];
+    for j in 0..N {
+        let vj = v[j];
+        let col: &[f64; N] = a[j * N..j * N + N].try_into().expect("N elements");
+        for r in 0..N {
+            acc[r] += col[r] * vj;
+        }
+    }
+    SVector::from(acc)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn mat_vec_avx2<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    v: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    mat_vec_generic(a, v)
+}
+
+/// `A v`, with AVX2 and FMA when the CPU has them (as the covariance products).
+#[inline]
+pub fn mat_vec<const N: usize>(a: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only requirement
+        // of a `target_feature` function.
+        return unsafe { mat_vec_avx2(a, v) };
+    }
+    mat_vec_generic(a, v)
+}
 
 /// Propagates the error covariance over one step with the second-order series transition
 /// matrix, multiplying only structurally non-zero blocks.

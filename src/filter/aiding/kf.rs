@@ -4,6 +4,7 @@ use std::collections::VecDeque;
 
 use nalgebra::{SMatrix, SVector};
 
+use crate::errstate::propagate::mat_vec;
 use crate::errstate::{CovPropagator, ErrorModel, Linearization};
 use crate::filter::records::EpochRecord;
 use crate::filter::update::{Innovation, UpdateOutcome, kalman_update};
@@ -169,10 +170,10 @@ impl<const N: usize> KfState<N> {
     }
 
     fn carry_vectors(&mut self, phi: &SMatrix<f64, N, N>) {
-        self.dx = phi * self.dx;
-        self.residual = phi * self.residual;
+        self.dx = mat_vec(phi, &self.dx);
+        self.residual = mat_vec(phi, &self.residual);
         for c in self.inflight.iter_mut() {
-            c.value = phi * c.value;
+            c.value = mat_vec(phi, &c.value);
         }
         self.refresh_pending();
     }

@@ -36,6 +36,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::config::AidingConfig;
 use super::records::{Correction, CorrectionKind, EpochRecord};
+use crate::errstate::propagate::mat_vec;
 use crate::errstate::{CovPropagator, ErrorModel};
 use crate::filter::update::chi2_gate;
 use crate::gnss::FixQuality;
@@ -165,6 +166,12 @@ pub struct Aiding<const N: usize> {
     prop: CovPropagator<N>,
     /// Records not yet processed, preceded by up to `keep_back` processed ones.
     ring: VecDeque<EpochRecord>,
+    /// Records dropped from the front of `ring` so far: `ring[k]` is record number
+    /// `popped + k` of the run.
+    popped: u64,
+    /// `F` at the records of the correction carry's grid ([`Self::carry_to_newest`]), by
+    /// record number, oldest first.
+    carry_f: VecDeque<(u64, SMatrix<f64, N, N>)>,
     processed: usize,
     keep_back: usize,
     capacity: usize,
@@ -204,6 +211,9 @@ pub struct Aiding<const N: usize> {
     innovation: noise::InnovationScale,
 }
 
+/// Step of the transition that carries an issued correction to the newest record (s).
+const CARRY_STEP_S: f64 = 0.05;
+
 /// Averaging time of the rest noise measurement (s): between the usual GNSS intervals of 0.1
 /// and 1 s, the time scale over which the filter integrates the noise between two fixes.
 const NOISE_TAU_S: f64 = 0.5;
@@ -232,6 +242,10 @@ impl<const N: usize> Aiding<N> {
             prop: CovPropagator::for_model(&model),
             // Reserved up front up to what the configuration checks allow; beyond, it grows.
             ring: VecDeque::with_capacity(capacity.min(MAX_RESERVED_RECORDS)),
+            popped: 0,
+            carry_f: VecDeque::with_capacity(
+                ((cfg.horizon_s + cfg.apply_delay_s + 1.0) / CARRY_STEP_S).ceil() as usize + 2,
+            ),
             processed: 0,
             keep_back,
             capacity,
@@ -340,6 +354,7 @@ impl<const N: usize> Aiding<N> {
                 self.processed -= 1;
             }
             self.ring.pop_front();
+            self.popped += 1;
         }
         self.ring.push_back(rec);
     }
@@ -393,6 +408,7 @@ impl<const N: usize> Aiding<N> {
             self.processed += 1;
             while self.processed > self.keep_back {
                 self.ring.pop_front();
+                self.popped += 1;
                 self.processed -= 1;
             }
         }
@@ -451,21 +467,48 @@ impl<const N: usize> Aiding<N> {
     }
 
     /// Carries an error vector valid at record `i` to the newest record, with transition
-    /// matrices over steps of about 50 ms (linearised at each step's first record). The carry
-    /// need only be first-order right: what it misses comes back as the residual of the
-    /// correction and is issued with the next one.
-    fn carry_to_newest(&self, i: usize, v: &SVector<f64, N>) -> SVector<f64, N> {
-        let chunk = ((0.05 / self.cfg.imu_dt).round() as usize).max(1);
+    /// matrices over steps of [`CARRY_STEP_S`] on a grid of record numbers, each linearised
+    /// at its grid record. The carry need only be first-order right: what it misses comes
+    /// back as the residual of the correction and is issued with the next one. The grid is
+    /// fixed, so consecutive issues (a few per step) share its `F`s, computed once each and
+    /// kept in `carry_f`.
+    fn carry_to_newest(&mut self, i: usize, v: &SVector<f64, N>) -> SVector<f64, N> {
+        let chunk = ((CARRY_STEP_S / self.cfg.imu_dt).round() as u64).max(1);
+        let newest = self.ring.len().saturating_sub(1);
         let mut out = *v;
-        let mut k = i + 1;
-        while k < self.ring.len() {
-            let end = (k + chunk).min(self.ring.len());
-            let dt = self.ring[end - 1].raw.t - self.ring[k - 1].raw.t;
+        let mut k = i;
+        let first = self.popped + i as u64;
+        while self
+            .carry_f
+            .front()
+            .is_some_and(|e| e.0 < first - first % chunk)
+        {
+            self.carry_f.pop_front();
+        }
+        while k < newest {
+            let n = self.popped + k as u64;
+            let g = n - n % chunk;
+            let end = ((g + chunk - self.popped) as usize).min(newest);
+            let dt = self.ring[end].raw.t - self.ring[k].raw.t;
+            let cached = self.carry_f.iter().position(|e| e.0 == g);
+            let idx = match cached {
+                Some(idx) => idx,
+                None => {
+                    // The grid record, or (gone from the ring) the step's first one.
+                    let at = g.checked_sub(self.popped).map_or(k, |x| x as usize);
+                    let f = self.model.f(&kf::linearization(&self.ring[at]));
+                    if self.carry_f.back().is_some_and(|e| e.0 > g) {
+                        self.carry_f.clear();
+                    }
+                    self.carry_f.push_back((g, f));
+                    self.carry_f.len() - 1
+                }
+            };
             // `Phi v = v + F v dt + F (F v) dt^2 / 2`, the second-order transition applied to
-            // the vector without forming `Phi` (two matrix-vector products instead of `F^2`).
-            let f = self.model.f(&kf::linearization(&self.ring[k]));
-            let fv = f * out;
-            out += fv * dt + (f * fv) * (0.5 * dt * dt);
+            // the vector without forming `Phi` (two products with `F` instead of `F^2`).
+            let f = &self.carry_f[idx].1;
+            let fv = mat_vec(f, &out);
+            out += fv * dt + mat_vec(f, &fv) * (0.5 * dt * dt);
             k = end;
         }
         out
