@@ -82,6 +82,8 @@ pub(super) struct FixHistory {
     len: usize,
     /// The integrator's current value.
     now: Snapshot,
+    /// The nominal's attitude at `now` (`None` without a state).
+    q_nominal: Option<UnitQuaternion<f64>>,
 }
 
 /// NED displacement (m) from `a` to `b` (small distances).
@@ -119,19 +121,31 @@ impl FixHistory {
             fixes: [(fix, snap); CAP],
             len: 0,
             now: snap,
+            q_nominal: None,
         }
     }
 
-    /// Integrates one IMU increment (bias-corrected as far as known); `yaw_nominal` is the
-    /// nominal's yaw after it (`NaN` without a state).
-    pub fn integrate(&mut self, inc: &ImuIncrement, yaw_nominal: f64) {
+    /// Integrates one IMU increment (bias-corrected as far as known); `q_nominal` is the
+    /// nominal's attitude after it (`None` without a state), whose yaw the snapshots keep.
+    pub fn integrate(&mut self, inc: &ImuIncrement, q_nominal: Option<&UnitQuaternion<f64>>) {
         let s = &mut self.now;
         // Specific force over the interval in the frame at its middle, then to b0.
         let half = UnitQuaternion::from_scaled_axis(inc.dtheta_b * 0.5);
         s.v_b0 += s.q_b_b0 * (half * inc.dv_b);
         s.q_b_b0 *= UnitQuaternion::from_scaled_axis(inc.dtheta_b);
         s.t = inc.t;
-        s.yaw_nominal = yaw_nominal;
+        // The yaw is taken from it only when a snapshot is read (`current`), not per epoch.
+        self.q_nominal = q_nominal.copied();
+    }
+
+    /// The current integrator value, with the nominal's yaw.
+    fn current(&self) -> Snapshot {
+        Snapshot {
+            yaw_nominal: self
+                .q_nominal
+                .map_or(f64::NAN, |q| crate::attitude::Euler::from_quat(&q).yaw),
+            ..self.now
+        }
     }
 
     /// Adds a fix taken in at the current integrator time; fixes that do not advance in time
@@ -144,7 +158,7 @@ impl FixHistory {
             self.fixes.copy_within(1.., 0);
             self.len -= 1;
         }
-        self.fixes[self.len] = (fix, self.now);
+        self.fixes[self.len] = (fix, self.current());
         self.len += 1;
     }
 
@@ -229,7 +243,7 @@ impl FixHistory {
         let snaps = self.fixes[..self.len]
             .iter()
             .map(|(_, s)| *s)
-            .chain(std::iter::once(self.now));
+            .chain(std::iter::once(self.current()));
         let mut prev: Option<Snapshot> = None;
         for s in snaps {
             if s.t >= t {
@@ -257,7 +271,7 @@ impl FixHistory {
     /// The current integrator value.
     #[cfg(test)]
     pub fn now(&self) -> Snapshot {
-        self.now
+        self.current()
     }
 }
 
@@ -362,7 +376,7 @@ mod tests {
                 dtheta_b: Vector3::new(0.0, 0.0, w * dt),
                 dv_b: Vector3::new(1.0 * dt, 0.0, 0.0),
             };
-            h.integrate(&inc, 0.0);
+            h.integrate(&inc, Some(&UnitQuaternion::identity()));
         }
         let t: f64 = 2.0;
         let expect = Vector3::new((w * t).sin(), 1.0 - (w * t).cos(), 0.0) / w;

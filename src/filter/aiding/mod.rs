@@ -419,12 +419,8 @@ impl<const N: usize> Aiding<N> {
         let prev = if i > 0 { Some(self.ring[i - 1]) } else { None };
         // The detector runs at the ZUPT rate (`interval_s`), in every phase: its window (1 s by
         // default, centred) is much longer than that, so levelling loses nothing by it.
-        let yaw = if rec.nav_valid {
-            rec.state.euler().yaw
-        } else {
-            f64::NAN
-        };
-        self.history.integrate(&rec.corrected, yaw);
+        let q_nominal = rec.nav_valid.then_some(&rec.state.q_b_n);
+        self.history.integrate(&rec.corrected, q_nominal);
         self.allan.add(&rec.corrected, self.stationary);
         if rec.raw.t - self.last_detect >= self.cfg.zupt.interval_s - 1e-9 {
             self.stationary = self.detect_stationary(i);
