@@ -83,9 +83,10 @@ impl RowPattern {
 
 /// `out = B A^T`: column `i` of the result is `sum_k A[i][k] B[:, k]` over the pattern of `A`.
 /// For symmetric `B` this is `(A B)^T`. Each output column is accumulated in a local array
-/// (registers) from contiguous columns of `B` and stored once.
+/// (registers) from contiguous columns of `B` and stored once. `FUSED` accumulates with
+/// fused multiply-adds (only where the CPU has them: elsewhere `mul_add` is a library call).
 #[inline(always)]
-fn mul_transposed_generic<const N: usize>(
+fn mul_transposed_generic<const N: usize, const FUSED: bool>(
     a: &SMatrix<f64, N, N>,
     pat: &RowPattern,
     b: &SMatrix<f64, N, N>,
@@ -100,11 +101,17 @@ fn mul_transposed_generic<const N: usize>(
             let a_ik = a[k * N + i];
             let src: &[f64; N] = b[k * N..k * N + N].try_into().expect("N elements");
             for r in 0..N {
-                acc[r] += a_ik * src[r];
+                acc[r] = madd::<FUSED>(a_ik, src[r], acc[r]);
             }
         }
         out[i * N..i * N + N].copy_from_slice(&acc);
     }
+}
+
+/// `a * b + c`, fused (one rounding) or not.
+#[inline(always)]
+fn madd<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FUSED { a.mul_add(b, c) } else { c + a * b }
 }
 
 /// The product, compiled for AVX2 and FMA as well as for the baseline, chosen at run time:
@@ -126,7 +133,7 @@ macro_rules! dispatch {
                 unsafe { $avx(a, pat, b, out) };
                 return;
             }
-            $generic(a, pat, b, out)
+            $generic::<N, false>(a, pat, b, out)
         }
 
         #[cfg(target_arch = "x86_64")]
@@ -137,7 +144,7 @@ macro_rules! dispatch {
             b: &SMatrix<f64, N, N>,
             out: &mut SMatrix<f64, N, N>,
         ) {
-            $generic(a, pat, b, out)
+            $generic::<N, true>(a, pat, b, out)
         }
     };
 }
@@ -147,14 +154,17 @@ dispatch!(mul_transposed, mul_transposed_generic, mul_transposed_avx2);
 /// `A v` for a dense `A`, column by column into a local accumulator (at this size the dense
 /// product, vectorised, costs fewer instructions than walking a sparse pattern).
 #[inline(always)]
-fn mat_vec_generic<const N: usize>(a: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
+fn mat_vec_generic<const N: usize, const FUSED: bool>(
+    a: &SMatrix<f64, N, N>,
+    v: &SVector<f64, N>,
+) -> SVector<f64, N> {
     let a = a.as_slice();
     let mut acc = [0.0f64; N];
     for j in 0..N {
         let vj = v[j];
         let col: &[f64; N] = a[j * N..j * N + N].try_into().expect("N elements");
         for r in 0..N {
-            acc[r] += col[r] * vj;
+            acc[r] = madd::<FUSED>(col[r], vj, acc[r]);
         }
     }
     SVector::from(acc)
@@ -166,7 +176,7 @@ unsafe fn mat_vec_avx2<const N: usize>(
     a: &SMatrix<f64, N, N>,
     v: &SVector<f64, N>,
 ) -> SVector<f64, N> {
-    mat_vec_generic(a, v)
+    mat_vec_generic::<N, true>(a, v)
 }
 
 /// `A v`, with AVX2 and FMA when the CPU has them (as the covariance products).
@@ -178,7 +188,7 @@ pub fn mat_vec<const N: usize>(a: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> S
         // of a `target_feature` function.
         return unsafe { mat_vec_avx2(a, v) };
     }
-    mat_vec_generic(a, v)
+    mat_vec_generic::<N, false>(a, v)
 }
 
 /// Propagates the error covariance over one step with the second-order series transition
