@@ -60,6 +60,10 @@ pub fn chi2_gate(dof: usize, p: f64) -> f64 {
 }
 
 /// Applies `inn` to (`p`, `dx`). `gate` is the NIS threshold (`f64::INFINITY` accepts all).
+///
+/// `p` must be symmetric (the filter keeps it so): `H P` is taken as `(P H^T)^T`. The products
+/// with `H` run over its non-zero columns only (a GNSS position, a ZUPT or the NHC touch 3 to 9
+/// of the 15 or 21 states).
 pub fn kalman_update<const M: usize, const N: usize>(
     p: &mut SMatrix<f64, N, N>,
     dx: &mut SVector<f64, N>,
@@ -72,12 +76,48 @@ pub fn kalman_update<const M: usize, const N: usize>(
     if !finite {
         return UpdateOutcome::Invalid;
     }
-    let ph_t = *p * inn.h.transpose();
-    let s = inn.h * ph_t + inn.r;
+    let mut cols = [0usize; N];
+    let mut n_cols = 0;
+    for j in 0..N {
+        if inn.h.column(j).iter().any(|&v| v != 0.0) {
+            cols[n_cols] = j;
+            n_cols += 1;
+        }
+    }
+    let cols = &cols[..n_cols];
+    // `P H^T` (N x M) and `H X` for an N-row `X`, over the non-zero columns of `H`.
+    let mut ph_t = SMatrix::<f64, N, M>::zeros();
+    for &j in cols {
+        for m in 0..M {
+            let h = inn.h[(m, j)];
+            if h != 0.0 {
+                ph_t.column_mut(m).axpy(h, &p.column(j), 1.0);
+            }
+        }
+    }
+    let h_times = |x: &SMatrix<f64, N, M>| -> SMatrix<f64, M, M> {
+        let mut out = SMatrix::<f64, M, M>::zeros();
+        for &j in cols {
+            for m in 0..M {
+                let h = inn.h[(m, j)];
+                if h != 0.0 {
+                    for c in 0..M {
+                        out[(m, c)] += h * x[(j, c)];
+                    }
+                }
+            }
+        }
+        out
+    };
+    let s = h_times(&ph_t) + inn.r;
     let Some(s_inv) = s.try_inverse() else {
         return UpdateOutcome::Invalid;
     };
-    let res = inn.y - inn.h * *dx;
+    let mut h_dx = SVector::<f64, M>::zeros();
+    for &j in cols {
+        h_dx.axpy(dx[j], &inn.h.column(j), 1.0);
+    }
+    let res = inn.y - h_dx;
     let nis = (res.transpose() * s_inv * res)[(0, 0)];
     if !nis.is_finite() || nis < 0.0 {
         return UpdateOutcome::Invalid;
@@ -88,12 +128,34 @@ pub fn kalman_update<const M: usize, const N: usize>(
     let k = ph_t * s_inv;
     let new_dx = *dx + k * res;
     // Joseph form, `(I - K H) P (I - K H)^T + K R K^T`, evaluated as
-    // `A = P - K (H P)`, `A - (A H^T) K^T + (K R) K^T`: the same expression (valid for any
-    // gain) in products of N x M and M x N factors, O(N^2 M), where forming `I - K H` and
-    // multiplying it on both sides of `P` is O(N^3).
-    let a = *p - k * (inn.h * *p);
-    let mut new_p = a - (a * inn.h.transpose()) * k.transpose() + (k * inn.r) * k.transpose();
-    new_p = 0.5 * (new_p + new_p.transpose());
+    // `A = P - K (H P)`, then `A - (A H^T - K R) K^T`: the same expression (valid for any
+    // gain) in rank-M updates, O(N^2 M), where forming `I - K H` and multiplying it on both
+    // sides of `P` is O(N^3). `H P = (P H^T)^T` for the symmetric `P`.
+    let mut a = *p;
+    for m in 0..M {
+        a.ger(-1.0, &k.column(m), &ph_t.column(m), 1.0);
+    }
+    let mut a_ht = SMatrix::<f64, N, M>::zeros();
+    for &j in cols {
+        for m in 0..M {
+            let h = inn.h[(m, j)];
+            if h != 0.0 {
+                a_ht.column_mut(m).axpy(h, &a.column(j), 1.0);
+            }
+        }
+    }
+    let u = a_ht - k * inn.r;
+    let mut new_p = a;
+    for m in 0..M {
+        new_p.ger(-1.0, &u.column(m), &k.column(m), 1.0);
+    }
+    for i in 0..N {
+        for j in i + 1..N {
+            let v = 0.5 * (new_p[(i, j)] + new_p[(j, i)]);
+            new_p[(i, j)] = v;
+            new_p[(j, i)] = v;
+        }
+    }
     if !new_p.iter().all(|v| v.is_finite()) || !new_dx.iter().all(|v| v.is_finite()) {
         return UpdateOutcome::Invalid;
     }
@@ -197,6 +259,45 @@ mod tests {
             "{}",
             (dx - mean).norm()
         );
+    }
+
+    #[test]
+    fn an_update_with_zero_columns_in_h_matches_the_textbook_joseph_form() {
+        // A 2-row measurement of states 3..6 only (as a velocity constraint is): the
+        // products over H's non-zero columns must give the full formula's result.
+        let l = SMatrix::<f64, 15, 15>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 * 0.1 - 0.5);
+        let p0 = l * l.transpose() + SMatrix::<f64, 15, 15>::identity();
+        let p0 = 0.5 * (p0 + p0.transpose());
+        let mut h = SMatrix::<f64, 2, 15>::zeros();
+        h[(0, 3)] = 0.8;
+        h[(0, 4)] = -0.6;
+        h[(1, 5)] = 1.0;
+        h[(1, 4)] = 0.25;
+        let r = SMatrix::<f64, 2, 2>::new(0.04, 0.01, 0.01, 0.09);
+        let y = SVector::<f64, 2>::new(0.5, -0.2);
+        let mut p = p0;
+        let mut dx = SVector::<f64, 15>::from_fn(|i, _| 0.01 * i as f64);
+        let dx0 = dx;
+        let out = kalman_update(&mut p, &mut dx, &Innovation { y, h, r }, f64::INFINITY);
+        let s = h * p0 * h.transpose() + r;
+        let s_inv = s.try_inverse().unwrap();
+        let k = p0 * h.transpose() * s_inv;
+        let res = y - h * dx0;
+        let i_kh = SMatrix::<f64, 15, 15>::identity() - k * h;
+        let joseph = i_kh * p0 * i_kh.transpose() + k * r * k.transpose();
+        let nis = (res.transpose() * s_inv * res)[(0, 0)];
+        assert!((out.nis().unwrap() - nis).abs() < 1e-12 * nis);
+        assert!(
+            (p - joseph).norm() < 1e-12 * p0.norm(),
+            "{}",
+            (p - joseph).norm()
+        );
+        assert!(
+            (dx - (dx0 + k * res)).norm() < 1e-14,
+            "{}",
+            dx - (dx0 + k * res)
+        );
+        assert_eq!(p, p.transpose());
     }
 
     #[test]
