@@ -11,8 +11,6 @@
 
 use nalgebra::Vector3;
 
-use crate::imu::ImuIncrement;
-
 /// Detector settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetectorConfig {
@@ -48,16 +46,18 @@ impl WindowStats {
     }
 }
 
-/// Computes the window statistics of `incs` (mean rates of each increment).
-pub fn window_stats<'a>(
-    incs: impl Iterator<Item = &'a ImuIncrement> + Clone,
+/// Computes the window statistics of the increments' mean specific forces and rates
+/// (`(f_b, w_ib_b)` of each, [`crate::imu::ImuIncrement::f_b`] and
+/// [`crate::imu::ImuIncrement::w_ib_b`]).
+pub fn window_stats(
+    rates: impl Iterator<Item = (Vector3<f64>, Vector3<f64>)> + Clone,
     cfg: &DetectorConfig,
 ) -> WindowStats {
     let mut n = 0usize;
     let (mut sf, mut sw) = (Vector3::zeros(), Vector3::zeros());
-    for i in incs.clone() {
-        sf += i.f_b();
-        sw += i.w_ib_b();
+    for (f_b, w_b) in rates.clone() {
+        sf += f_b;
+        sw += w_b;
         n += 1;
     }
     if n < 2 {
@@ -72,9 +72,9 @@ pub fn window_stats<'a>(
     }
     let (f_mean, w_mean) = (sf / n as f64, sw / n as f64);
     let (mut vf, mut vw) = (Vector3::zeros(), Vector3::zeros());
-    for i in incs {
-        vf += (i.f_b() - f_mean).map(|x| x * x);
-        vw += (i.w_ib_b() - w_mean).map(|x| x * x);
+    for (f_b, w_b) in rates {
+        vf += (f_b - f_mean).map(|x| x * x);
+        vw += (w_b - w_mean).map(|x| x * x);
     }
     // Sample variances with n - 1, per axis, normalised by the expected noise.
     let (var_f, var_w) = (vf / (n as f64 - 1.0), vw / (n as f64 - 1.0));
@@ -179,6 +179,7 @@ impl RestLevel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::imu::ImuIncrement;
     use rand::{RngExt, SeedableRng};
     use rand_distr::StandardNormal;
 
@@ -210,7 +211,7 @@ mod tests {
         let rest: Vec<_> = (0..400)
             .map(|_| inc(g + noise(0.02), Vector3::new(1e-4, 0.0, 0.0) + noise(0.002)))
             .collect();
-        let s = window_stats(rest.iter(), &cfg);
+        let s = window_stats(rest.iter().map(|i| (i.f_b(), i.w_ib_b())), &cfg);
         // E[T] = 1; with 400 samples its standard deviation is about 0.05.
         assert!((s.statistic - 1.0).abs() < 0.25, "{}", s.statistic);
         assert!(s.is_stationary(&cfg));
@@ -223,6 +224,8 @@ mod tests {
                 )
             })
             .collect();
-        assert!(!window_stats(moving.iter(), &cfg).is_stationary(&cfg));
+        assert!(
+            !window_stats(moving.iter().map(|i| (i.f_b(), i.w_ib_b())), &cfg).is_stationary(&cfg)
+        );
     }
 }

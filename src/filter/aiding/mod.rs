@@ -32,7 +32,7 @@ mod running;
 
 use std::collections::VecDeque;
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{SMatrix, SVector, Vector3};
 
 use super::config::AidingConfig;
 use super::records::{Correction, CorrectionKind, EpochRecord};
@@ -166,6 +166,10 @@ pub struct Aiding<const N: usize> {
     prop: CovPropagator<N>,
     /// Records not yet processed, preceded by up to `keep_back` processed ones.
     ring: VecDeque<EpochRecord>,
+    /// The time and the mean corrected specific force and rate of each record of `ring`
+    /// (same indices): the stationary detector reads each record in about twenty windows,
+    /// and divides no increment by its interval more than once.
+    rates: VecDeque<(f64, Vector3<f64>, Vector3<f64>)>,
     /// Records dropped from the front of `ring` so far: `ring[k]` is record number
     /// `popped + k` of the run.
     popped: u64,
@@ -242,6 +246,7 @@ impl<const N: usize> Aiding<N> {
             prop: CovPropagator::for_model(&model),
             // Reserved up front up to what the configuration checks allow; beyond, it grows.
             ring: VecDeque::with_capacity(capacity.min(MAX_RESERVED_RECORDS)),
+            rates: VecDeque::with_capacity(capacity.min(MAX_RESERVED_RECORDS)),
             popped: 0,
             carry_f: VecDeque::with_capacity(
                 ((cfg.horizon_s + cfg.apply_delay_s + 1.0) / CARRY_STEP_S).ceil() as usize + 2,
@@ -353,9 +358,10 @@ impl<const N: usize> Aiding<N> {
             } else {
                 self.processed -= 1;
             }
-            self.ring.pop_front();
-            self.popped += 1;
+            self.pop_record();
         }
+        self.rates
+            .push_back((rec.raw.t, rec.corrected.f_b(), rec.corrected.w_ib_b()));
         self.ring.push_back(rec);
     }
 
@@ -407,11 +413,17 @@ impl<const N: usize> Aiding<N> {
             self.process(i);
             self.processed += 1;
             while self.processed > self.keep_back {
-                self.ring.pop_front();
-                self.popped += 1;
+                self.pop_record();
                 self.processed -= 1;
             }
         }
+    }
+
+    /// Drops the oldest record.
+    fn pop_record(&mut self) {
+        self.ring.pop_front();
+        self.rates.pop_front();
+        self.popped += 1;
     }
 
     fn process(&mut self, i: usize) {

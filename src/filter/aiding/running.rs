@@ -91,10 +91,10 @@ impl<const N: usize> Aiding<N> {
         let lo = i.saturating_sub(reach);
         let hi = (i + reach + 1).min(self.ring.len());
         let window = self
-            .ring
+            .rates
             .range(lo..hi)
-            .filter(move |r| (r.raw.t - t).abs() <= half)
-            .map(|r| &r.corrected);
+            .filter(move |r| (r.0 - t).abs() <= half)
+            .map(|r| (r.1, r.2));
         let det = self.cfg.zupt.detector;
         let stats = window_stats(window, &det);
         self.window_w_mean = stats.w_mean;
