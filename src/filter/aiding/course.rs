@@ -14,6 +14,8 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use crate::attitude::rotvec_to_quat;
+
 use crate::attitude::wrap_pi;
 use crate::earth::geodetic::radii;
 use crate::gnss::GnssFix;
@@ -130,9 +132,10 @@ impl FixHistory {
     pub fn integrate(&mut self, inc: &ImuIncrement, q_nominal: Option<&UnitQuaternion<f64>>) {
         let s = &mut self.now;
         // Specific force over the interval in the frame at its middle, then to b0.
-        let half = UnitQuaternion::from_scaled_axis(inc.dtheta_b * 0.5);
+        // (The exponential map by its series for the small increments: no sine and cosine.)
+        let half = rotvec_to_quat(&(inc.dtheta_b * 0.5));
         s.v_b0 += s.q_b_b0 * (half * inc.dv_b);
-        s.q_b_b0 *= UnitQuaternion::from_scaled_axis(inc.dtheta_b);
+        s.q_b_b0 *= rotvec_to_quat(&inc.dtheta_b);
         s.t = inc.t;
         // The yaw is taken from it only when a snapshot is read (`current`), not per epoch.
         self.q_nominal = q_nominal.copied();
