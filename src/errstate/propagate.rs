@@ -108,13 +108,57 @@ fn mul_transposed_generic<const N: usize, const FUSED: bool>(
     }
 }
 
+/// The first `L` rows of column `i` of `B A^T` (as [`mul_transposed_generic`]) into `out`.
+#[inline(always)]
+fn column_prefix<const N: usize, const L: usize, const FUSED: bool>(
+    a: &[f64],
+    pat: &RowPattern,
+    b: &[f64],
+    out: &mut [f64],
+    i: usize,
+) {
+    let mut acc = [0.0f64; L];
+    for &k in &pat.cols[pat.start[i]..pat.start[i + 1]] {
+        let a_ik = a[k * N + i];
+        let src: &[f64; L] = b[k * N..k * N + L].try_into().expect("L elements");
+        for r in 0..L {
+            acc[r] = madd::<FUSED>(a_ik, src[r], acc[r]);
+        }
+    }
+    out[i * N..i * N + L].copy_from_slice(&acc);
+}
+
+/// `out = B A^T` on and above the diagonal (rows `0..=i` of column `i`, rounded up to a
+/// multiple of four rows so that every column is a fixed-length loop; the rows below are
+/// left as they are). Each element computed is summed in the same order as by
+/// [`mul_transposed_generic`].
+#[inline(always)]
+fn mul_transposed_upper_generic<const N: usize, const FUSED: bool>(
+    a: &SMatrix<f64, N, N>,
+    pat: &RowPattern,
+    b: &SMatrix<f64, N, N>,
+    out: &mut SMatrix<f64, N, N>,
+) {
+    let (a, b, out) = (a.as_slice(), b.as_slice(), out.as_mut_slice());
+    for i in 0..N {
+        match (i / 4 * 4 + 4).min(N) {
+            4 => column_prefix::<N, 4, FUSED>(a, pat, b, out, i),
+            8 => column_prefix::<N, 8, FUSED>(a, pat, b, out, i),
+            12 => column_prefix::<N, 12, FUSED>(a, pat, b, out, i),
+            16 if N >= 16 => column_prefix::<N, 16, FUSED>(a, pat, b, out, i),
+            20 if N >= 20 => column_prefix::<N, 20, FUSED>(a, pat, b, out, i),
+            _ => column_prefix::<N, N, FUSED>(a, pat, b, out, i),
+        }
+    }
+}
+
 /// `a * b + c`, fused (one rounding) or not.
 #[inline(always)]
 fn madd<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
     if FUSED { a.mul_add(b, c) } else { c + a * b }
 }
 
-/// The product, compiled for AVX2 and FMA as well as for the baseline, chosen at run time:
+/// The products, compiled for AVX2 and FMA as well as for the baseline, chosen at run time:
 /// the crate is built for generic x86-64 (SSE2), where these loops reach half the machine's
 /// throughput.
 macro_rules! dispatch {
@@ -150,6 +194,11 @@ macro_rules! dispatch {
 }
 
 dispatch!(mul_transposed, mul_transposed_generic, mul_transposed_avx2);
+dispatch!(
+    mul_transposed_upper,
+    mul_transposed_upper_generic,
+    mul_transposed_upper_avx2
+);
 
 /// `A v` for a dense `A`, column by column into a local accumulator (at this size the dense
 /// product, vectorised, costs fewer instructions than walking a sparse pattern).
@@ -326,11 +375,9 @@ impl<const N: usize> CovPropagator<N> {
         add_block_diagonal(p, qc, half_dt);
         mul_transposed(&self.phi, &self.phi_pat, p, &mut self.tmp);
         self.tmp.transpose_mut();
-        // The whole product, though only its upper triangle is kept: a fixed-length column
-        // vectorises fully, where the triangle's columns of varying length took twice the
-        // instructions for half the flops. Each kept element is summed in the same order
-        // either way.
-        mul_transposed(&self.phi, &self.phi_pat, &self.tmp, p);
+        // Only the upper triangle (in columns of fixed lengths, multiples of four rows) is
+        // computed; it is then mirrored.
+        mul_transposed_upper(&self.phi, &self.phi_pat, &self.tmp, p);
         add_block_diagonal(p, qc, half_dt);
         for i in 0..N {
             for j in i + 1..N {
