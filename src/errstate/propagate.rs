@@ -324,9 +324,27 @@ impl<const N: usize> CovPropagator<N> {
     ///
     /// Uses the structure of the model: the rows of the sensor-error states (9 onwards) hold
     /// only their diagonal, so `F^2` has navigation rows `sum_k F[0..9, k] F[k][j]` and the
-    /// diagonal `F[i][i]^2` below.
+    /// diagonal `F[i][i]^2` below. With fused multiply-adds where the CPU has AVX2 and FMA.
     #[inline]
     pub fn transition(&mut self, f: &SMatrix<f64, N, N>, dt: f64) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only
+            // requirement of a `target_feature` function.
+            unsafe { self.transition_avx2(f, dt) };
+            return;
+        }
+        self.transition_generic::<false>(f, dt)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn transition_avx2(&mut self, f: &SMatrix<f64, N, N>, dt: f64) {
+        self.transition_generic::<true>(f, dt)
+    }
+
+    #[inline(always)]
+    fn transition_generic<const FUSED: bool>(&mut self, f: &SMatrix<f64, N, N>, dt: f64) {
         const NAV: usize = 9;
         let fs = f.as_slice();
         let f2 = self.tmp.as_mut_slice();
@@ -338,7 +356,7 @@ impl<const N: usize> CovPropagator<N> {
                 let f_kj = fs[j * N + k];
                 let col: &[f64; NAV] = fs[k * N..k * N + NAV].try_into().expect("9 rows");
                 for r in 0..NAV {
-                    acc[r] += f_kj * col[r];
+                    acc[r] = madd::<FUSED>(f_kj, col[r], acc[r]);
                 }
             }
             f2[j * N..j * N + NAV].copy_from_slice(&acc);
@@ -348,7 +366,7 @@ impl<const N: usize> CovPropagator<N> {
         }
         let half_dt2 = 0.5 * dt * dt;
         for ((p, f), f2) in self.phi.as_mut_slice().iter_mut().zip(fs).zip(f2.iter()) {
-            *p = f * dt + f2 * half_dt2;
+            *p = madd::<FUSED>(*f2, half_dt2, *f * dt);
         }
         for i in 0..N {
             self.phi[(i, i)] += 1.0;
