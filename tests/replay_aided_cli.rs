@@ -192,8 +192,8 @@ fn states_only_replay_equals_the_filtered_epochs_states() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     sim(d);
-    let cfg = navd::config::ReplayConfig::load(&d.join("aided.toml")).unwrap();
-    let mut aids: Vec<Aid> = GnssReader::open(&d.join("gnss.csv"), &GnssReadOptions::default())
+    let cfg = navd::config::ReplayConfig::load(d.join("aided.toml")).unwrap();
+    let mut aids: Vec<Aid> = GnssReader::open(d.join("gnss.csv"), &GnssReadOptions::default())
         .unwrap()
         .map(|r| Aid::Gnss(r.unwrap().fix))
         .collect();
