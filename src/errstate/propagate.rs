@@ -431,3 +431,85 @@ fn add_block_diagonal<const N: usize>(p: &mut SMatrix<f64, N, N>, q: &SMatrix<f6
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dense matrix with entries of both signs and varied magnitudes.
+    fn filled<const N: usize>(seed: usize) -> SMatrix<f64, N, N> {
+        SMatrix::from_fn(|i, j| (((i * 31 + j * 17 + seed) % 23) as f64 - 11.0) * 0.37)
+    }
+
+    fn check_mat_vec<const N: usize>() {
+        let a = filled::<N>(3);
+        let v = SVector::<f64, N>::from_fn(|i, _| 1.0 - 0.25 * i as f64);
+        let want = a * v;
+        let got = mat_vec(&a, &v);
+        assert!((got - want).norm() <= 1e-14 * want.norm(), "{}", got - want);
+        assert_eq!(mat_vec_generic::<N, false>(&a, &v), {
+            // The unfused kernel sums in nalgebra's order: column by column.
+            let mut s = SVector::<f64, N>::zeros();
+            for j in 0..N {
+                for r in 0..N {
+                    s[r] += a[(r, j)] * v[j];
+                }
+            }
+            s
+        });
+    }
+
+    #[test]
+    fn mat_vec_equals_the_dense_product() {
+        check_mat_vec::<15>();
+        check_mat_vec::<21>();
+    }
+
+    fn check_products<const N: usize>() {
+        // A transition with the model's block structure (dense within its blocks) and a
+        // symmetric P: the upper triangle of Phi P Phi^T from the two kernels equals the
+        // dense product's, for every column length the upper kernel uses.
+        let pat_mask = {
+            let f = f_structure(N);
+            let f2 = mask_product(&f, &f, N / 3);
+            let mut m = [[false; MAX_BLOCKS]; MAX_BLOCKS];
+            for i in 0..N / 3 {
+                for j in 0..N / 3 {
+                    m[i][j] = i == j || f[i][j] || f2[i][j];
+                }
+            }
+            m
+        };
+        let pat = RowPattern::new(&pat_mask, N);
+        let phi = SMatrix::<f64, N, N>::from_fn(|i, j| {
+            if pat_mask[i / 3][j / 3] {
+                filled::<N>(5)[(i, j)] * 0.1 + if i == j { 1.0 } else { 0.0 }
+            } else {
+                0.0
+            }
+        });
+        let l = filled::<N>(7);
+        let p = l * l.transpose();
+        let want = phi * p * phi.transpose();
+        let mut tmp = SMatrix::<f64, N, N>::zeros();
+        mul_transposed(&phi, &pat, &p, &mut tmp);
+        tmp.transpose_mut();
+        let mut got = SMatrix::<f64, N, N>::zeros();
+        mul_transposed_upper(&phi, &pat, &tmp, &mut got);
+        for c in 0..N {
+            for r in 0..=c {
+                let (g, w) = (got[(r, c)], want[(r, c)]);
+                assert!(
+                    (g - w).abs() <= 1e-12 * want.abs().max(),
+                    "({r}, {c}): {g} vs {w}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_sparse_products_equal_the_dense_product_on_the_upper_triangle() {
+        check_products::<15>();
+        check_products::<21>();
+    }
+}
