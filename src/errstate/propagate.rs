@@ -496,13 +496,21 @@ mod tests {
         tmp.transpose_mut();
         let mut got = SMatrix::<f64, N, N>::zeros();
         mul_transposed_upper(&phi, &pat, &tmp, &mut got);
+        // The baseline kernels (no FMA), whichever the CPU runs.
+        let mut tmp0 = SMatrix::<f64, N, N>::zeros();
+        mul_transposed_generic::<N, false>(&phi, &pat, &p, &mut tmp0);
+        tmp0.transpose_mut();
+        let mut got0 = SMatrix::<f64, N, N>::zeros();
+        mul_transposed_upper_generic::<N, false>(&phi, &pat, &tmp0, &mut got0);
         for c in 0..N {
             for r in 0..=c {
-                let (g, w) = (got[(r, c)], want[(r, c)]);
-                assert!(
-                    (g - w).abs() <= 1e-12 * want.abs().max(),
-                    "({r}, {c}): {g} vs {w}"
-                );
+                let w = want[(r, c)];
+                for g in [got[(r, c)], got0[(r, c)]] {
+                    assert!(
+                        (g - w).abs() <= 1e-12 * want.abs().max(),
+                        "({r}, {c}): {g} vs {w}"
+                    );
+                }
             }
         }
     }
