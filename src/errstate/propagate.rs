@@ -515,6 +515,39 @@ mod tests {
         }
     }
 
+    fn check_transition<const N: usize>() {
+        // F with the model's structure: its block mask, and sensor rows holding only their
+        // diagonal (what `transition` relies on).
+        let mask = f_structure(N);
+        let f = SMatrix::<f64, N, N>::from_fn(|i, j| {
+            let keep = mask[i / 3][j / 3] && (i < 9 || i == j);
+            if keep { filled::<N>(11)[(i, j)] } else { 0.0 }
+        });
+        let dt = 0.01;
+        let fdt = f * dt;
+        let want = SMatrix::<f64, N, N>::identity() + fdt + fdt * fdt * 0.5;
+        for fused in [false, true] {
+            let mut prop = CovPropagator::<N>::new();
+            if fused {
+                prop.transition(&f, dt); // the FMA kernel where the CPU has it
+            } else {
+                prop.transition_generic::<false>(&f, dt);
+            }
+            let diff = prop.phi() - want;
+            let (d, at) = (diff.abs().max(), diff.iamax_full());
+            assert!(
+                d <= 1e-15 * want.abs().max(),
+                "fused {fused}: {d} at {at:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_transition_equals_the_dense_series() {
+        check_transition::<15>();
+        check_transition::<21>();
+    }
+
     #[test]
     fn the_sparse_products_equal_the_dense_product_on_the_upper_triangle() {
         check_products::<15>();
