@@ -52,44 +52,14 @@ pub fn run_aided<S: Sink<FilteredEpoch>>(
     logged_rejects: u64,
     sink: &mut S,
 ) -> Result<AidedSummary, ReplayError> {
-    struct Drainer<'a, S> {
-        sink: &'a mut S,
-        buf: Vec<FilteredEpoch>,
-        written: u64,
-    }
-    impl<S: Sink<FilteredEpoch>> Drainer<'_, S> {
-        fn drain(&mut self, nav: &mut AidedNavigator) -> Result<(), ReplayError> {
-            nav.drain_epochs_into(&mut self.buf);
-            // By reference: a filtered epoch is about 1 KB, a move out of the vector is a copy.
-            // Epochs before the nominal has a state (levelling) carry only what the alignment
-            // knows; the filtered output starts with the first state.
-            for e in self.buf.iter().filter(|e| e.nav_valid) {
-                self.sink.write(e)?;
-                self.written += 1;
-            }
-            self.buf.clear();
-            Ok(())
-        }
-    }
-    let mut d = Drainer {
+    // Epochs before the nominal has a state (levelling) carry only what the alignment knows;
+    // the filtered output starts with the first state.
+    let out = Drained {
         sink,
-        buf: Vec::with_capacity(1024),
-        written: 0,
+        take: AidedNavigator::drain_epochs_into,
+        keep: |e: &FilteredEpoch| e.nav_valid,
     };
-    let (epochs, rejects) = drive(
-        nav,
-        imu,
-        aids,
-        limits,
-        source_name,
-        logged_rejects,
-        &mut d,
-        |nav, _, d| d.drain(nav),
-        |nav, d| d.drain(nav),
-    )?;
-    d.sink.finish()?;
-    let written = d.written;
-    Ok(summary(nav, epochs, written, rejects))
+    run_drained(nav, imu, aids, limits, source_name, logged_rejects, out)
 }
 
 /// Runs the aided replay writing only the estimated state of each epoch (the `state` of the
@@ -105,25 +75,52 @@ pub fn run_aided_states<S: Sink<NavState>>(
     logged_rejects: u64,
     sink: &mut S,
 ) -> Result<AidedSummary, ReplayError> {
-    struct Drainer<'a, S> {
-        sink: &'a mut S,
-        buf: Vec<NavState>,
+    nav.states_only();
+    let out = Drained {
+        sink,
+        take: AidedNavigator::drain_states_into,
+        keep: |_: &NavState| true,
+    };
+    run_drained(nav, imu, aids, limits, source_name, logged_rejects, out)
+}
+
+/// Where the filter's output of a replay goes: `take` moves what the navigator produced since
+/// the last call into a buffer, whose items that `keep` accepts are written to `sink`.
+struct Drained<'a, T, S> {
+    sink: &'a mut S,
+    take: fn(&mut AidedNavigator, &mut Vec<T>),
+    keep: fn(&T) -> bool,
+}
+
+/// The replay loop writing the filter's output after every epoch and at the end.
+fn run_drained<T, S: Sink<T>>(
+    nav: &mut AidedNavigator,
+    imu: impl Iterator<Item = Result<ImuRecord, ReadError>>,
+    aids: &[Aid],
+    limits: ImuLimits,
+    source_name: &str,
+    logged_rejects: u64,
+    out: Drained<'_, T, S>,
+) -> Result<AidedSummary, ReplayError> {
+    struct State<'a, T, S> {
+        out: Drained<'a, T, S>,
+        buf: Vec<T>,
         written: u64,
     }
-    impl<S: Sink<NavState>> Drainer<'_, S> {
+    impl<T, S: Sink<T>> State<'_, T, S> {
         fn drain(&mut self, nav: &mut AidedNavigator) -> Result<(), ReplayError> {
-            nav.drain_states_into(&mut self.buf);
-            for s in &self.buf {
-                self.sink.write(s)?;
+            (self.out.take)(nav, &mut self.buf);
+            // By reference: a filtered epoch is about 1 KB, a move out of the vector is a copy.
+            for e in self.buf.iter().filter(|e| (self.out.keep)(e)) {
+                self.out.sink.write(e)?;
+                self.written += 1;
             }
-            self.written += self.buf.len() as u64;
             self.buf.clear();
             Ok(())
         }
     }
-    nav.states_only();
-    let mut d = Drainer {
-        sink,
+    let mut d = State {
+        out,
         buf: Vec::with_capacity(1024),
         written: 0,
     };
@@ -138,9 +135,8 @@ pub fn run_aided_states<S: Sink<NavState>>(
         |nav, _, d| d.drain(nav),
         |nav, d| d.drain(nav),
     )?;
-    d.sink.finish()?;
-    let written = d.written;
-    Ok(summary(nav, epochs, written, rejects))
+    d.out.sink.finish()?;
+    Ok(summary(nav, epochs, d.written, rejects))
 }
 
 /// Runs the aided replay and writes the **real-time** solution of every IMU epoch, as the
