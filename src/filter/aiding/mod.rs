@@ -168,7 +168,8 @@ pub struct Aiding<const N: usize> {
     ring: VecDeque<EpochRecord>,
     /// The time and the mean corrected specific force and rate of each record of `ring`
     /// (same indices): the stationary detector reads each record in about twenty windows,
-    /// and divides no increment by its interval more than once.
+    /// and divides no increment by its interval more than once (the time is kept here too,
+    /// so that a window reads only this compact ring, not the records).
     rates: VecDeque<(f64, Vector3<f64>, Vector3<f64>)>,
     /// Records dropped from the front of `ring` so far: `ring[k]` is record number
     /// `popped + k` of the run.
@@ -526,7 +527,7 @@ impl<const N: usize> Aiding<N> {
         if let Some(states) = self.states.as_mut() {
             if rec.nav_valid {
                 states.push(match &self.phase {
-                    Phase::Running(kf) => kf.estimated_state(rec),
+                    Phase::Running(kf) => kf.estimate(rec).0,
                     _ => rec.state,
                 });
             }
@@ -611,16 +612,21 @@ impl<const N: usize> Aiding<N> {
 }
 
 impl<const N: usize> KfState<N> {
-    /// The estimate at `rec`: its nominal state corrected by every error known.
-    fn estimated_state(&self, rec: &EpochRecord) -> crate::mech::NavState {
-        let total = self.dx + self.pending();
-        let (nav, _) = super::records::split_error(&total);
-        rec.state.corrected(&nav)
+    /// The estimate at `rec`: its nominal state corrected by every error known, and the
+    /// sensor-error part of those errors.
+    fn estimate(
+        &self,
+        rec: &EpochRecord,
+    ) -> (
+        crate::mech::NavState,
+        crate::filter::sensors::SensorEstimates,
+    ) {
+        let (nav, sensors) = super::records::split_error(&(self.dx + self.pending()));
+        (rec.state.corrected(&nav), sensors)
     }
 
     fn epoch(&self, rec: &EpochRecord, status: Status) -> FilteredEpoch {
-        let total = self.dx + self.pending();
-        let (nav, sensors) = super::records::split_error(&total);
+        let (state, sensors) = self.estimate(rec);
         let mut est = rec.sensors;
         est.b_a += sensors.b_a;
         est.b_g += sensors.b_g;
@@ -632,7 +638,7 @@ impl<const N: usize> KfState<N> {
         }
         FilteredEpoch {
             t: rec.raw.t,
-            state: rec.state.corrected(&nav),
+            state,
             sensors: est,
             p_nav: self.p.fixed_view::<9, 9>(0, 0).into(),
             sigma_sensors,
