@@ -14,9 +14,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::attitude::rotvec_to_quat;
-
-use crate::attitude::wrap_pi;
+use crate::attitude::{Euler, rotvec_to_quat, wrap_pi};
 use crate::earth::geodetic::radii;
 use crate::gnss::GnssFix;
 use crate::imu::ImuIncrement;
@@ -146,7 +144,7 @@ impl FixHistory {
         Snapshot {
             yaw_nominal: self
                 .q_nominal
-                .map_or(f64::NAN, |q| crate::attitude::Euler::from_quat(&q).yaw),
+                .map_or(f64::NAN, |q| Euler::from_quat(&q).yaw),
             ..self.now
         }
     }
